@@ -42,7 +42,7 @@ MotorEntry flatMotor(const std::string& id, double peak_Nm, double cont_Nm, doub
 struct Seed {
   DesignSpec spec = loadDesignFile(test::repoPath("designs/seed-6rss.json"));
   Platform platform = buildPlatform(spec);
-  DutyCycleTrace trace = traceDefaultDutyCycle(platform, spec, 500);
+  DutyCycleTrace trace = traceDutyCycles(platform, spec, 500);
   DutyCycleDemand demand = demandOnCycle(trace, platform, nullptr, nullptr, Vec6::Zero());
 };
 
@@ -119,6 +119,42 @@ TEST(DutyCycle, TheSeatMoversReportRecommendsAMotorThatPassesOnItsDutyCycle) {
       EXPECT_GT(d["raise_over_holding_percent"].get<double>(), 10.0);
     }
   EXPECT_TRUE(seen);
+}
+
+// The design's named cycles are traced one after another, and each is held to the continuous
+// envelope by its own RMS (a short hard cycle is not diluted by a long gentle one).
+TEST(DutyCycle, NamedCyclesAreSegmentsEachSizedOnItsOwnRms) {
+  const DesignSpec spec = loadDesignFile(test::repoPath("tests/data/seed-duty-cycles.json"));
+  const Platform platform = buildPlatform(spec);
+  const DutyCycleTrace tr = traceDutyCycles(platform, spec, 500);
+  ASSERT_TRUE(tr.ok) << tr.message;
+  EXPECT_EQ(tr.name, "duty cycles wave, steps");
+  ASSERT_EQ(tr.segments(), 2u);
+  EXPECT_EQ(tr.segment_names, (std::vector<std::string>{"wave", "steps"}));
+  EXPECT_EQ(tr.segment_start[1], 2001u);  // 4 s at 500 Hz, both ends
+  EXPECT_EQ(tr.states.size(), 2001u + 851u);
+  EXPECT_DOUBLE_EQ(tr.duration_s, 5.7);
+  EXPECT_DOUBLE_EQ(tr.t_s[2001], 4.0);
+  EXPECT_NEAR(tr.t_s.back(), 5.7, 1e-12);
+  const DutyCycleDemand dd = demandOnCycle(tr, platform, nullptr, nullptr, Vec6::Zero());
+  const DutyCycleChoice c = chooseMotorOnCycle(*spec.motors, {flatMotor("big", 100, 100, 1e3)}, tr, dd, 0.0);
+  ASSERT_TRUE(c.fits);
+  double rms = 0, rms_joined = 0;
+  for (std::size_t l = 0; l < tr.base_Nm.size(); ++l)
+    for (int i = 0; i < kLegs; ++i) {
+      double all = 0;
+      for (std::size_t g = 0; g < 2; ++g) {
+        double ss = 0;
+        for (std::size_t k = tr.segment_start[g]; k < tr.segmentEnd(g); ++k) ss += std::pow(tr.base_Nm[l][k](i), 2);
+        all += ss;
+        rms = std::max(rms, std::sqrt(ss / static_cast<double>(tr.segmentEnd(g) - tr.segment_start[g])));
+      }
+      rms_joined = std::max(rms_joined, std::sqrt(all / static_cast<double>(tr.states.size())));
+    }
+  const MotorsSpec& ms = *spec.motors;
+  const double scale = ms.safety_factor / (ms.gear_ratio * ms.gear_efficiency);
+  EXPECT_NEAR(c.required_motor_rms_Nm, scale * rms, 1e-12 * scale * rms);
+  EXPECT_GT(std::abs(rms - rms_joined), 1e-4 * rms);  // the joined RMS would be another number
 }
 
 }  // namespace

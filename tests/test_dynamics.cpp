@@ -287,5 +287,175 @@ TEST(Trajectory, DefaultDutyCycleRunsAtTheRequiredCrankSpeedOrAcceleration) {
   EXPECT_TRUE(w > 0.99 * w_req || a > 0.99 * a_req) << "w " << w << " a " << a;
 }
 
+// A payload's own inertia I (about its centre of mass, in P) changes the motors' power by exactly
+// the rate of change of its rotational kinetic energy: sum_i dtau_i omega_i = w . (R I R^T) a
+// (the gyroscopic term w x I w is normal to w). w and a here are central differences of the
+// platform's rotation in time, independent of the dynamics layer's own rates.
+TEST(Dynamics, APayloadsOwnInertiaAddsExactlyItsRotationalPower) {
+  DesignSpec with = parseDesignText(readTextFile(test::repoPath("tests/data/seed-duty-cycles.json")), "seed-duty-cycles.json");
+  ASSERT_EQ(with.platform.payloads.size(), 2u);
+  ASSERT_TRUE(with.platform.payloads[1].inertia_kgm2);
+  const Mat3 I_P = *with.platform.payloads[1].inertia_kgm2;
+  DesignSpec without = with;
+  without.platform.payloads[1].inertia_kgm2.reset();
+  const Platform p = buildPlatform(with);
+  const DynamicsModel dm_with = buildDynamicsModel(p, with), dm_without = buildDynamicsModel(p, without);
+  auto R_at = [&](double t) { const Vec6 q = smooth(t).q; return poseFromOffset(p, q.head<3>(), q.tail<3>()).R_BP; };
+  const double h = 1e-3;
+  for (double t : {0.013, 0.21, 0.37}) {
+    DynamicsData a, b;
+    ASSERT_TRUE(inverseDynamics(dm_with, nullptr, nullptr, 1, smooth(t), a).ok());
+    ASSERT_TRUE(inverseDynamics(dm_without, nullptr, nullptr, 1, smooth(t), b).ok());
+    // Omega = R' R^T (skew), by fourth-order central differences of R(t) (five-point stencil);
+    // alpha by the same stencil on omega.
+    auto omega_at = [&](double tt) {
+      const Mat3 Rd = (R_at(tt - 2 * h) - 8 * R_at(tt - h) + 8 * R_at(tt + h) - R_at(tt + 2 * h)) / (12 * h);
+      const Mat3 W = Rd * R_at(tt).transpose();
+      return Vec3(0.5 * (W(2, 1) - W(1, 2)), 0.5 * (W(0, 2) - W(2, 0)), 0.5 * (W(1, 0) - W(0, 1)));
+    };
+    const Vec3 w = omega_at(t);
+    const Vec3 al = (omega_at(t - 2 * h) - 8 * omega_at(t - h) + 8 * omega_at(t + h) - omega_at(t + 2 * h)) / (12 * h);
+    const Mat3 R = R_at(t);
+    const double expected = w.dot(R * I_P * R.transpose() * al);
+    const double power = (a.torque_Nm - b.torque_Nm).dot(a.omega_rad_s);
+    ASSERT_GT(std::abs(expected), 1e-6);
+    // Fourth-order differences at h = 1e-3: truncation (w h)^4 / 30 about 1e-10 for this motion.
+    EXPECT_NEAR(power, expected, 1e-9 * std::abs(expected)) << "t " << t;
+    // The unloaded case does not see the camera's inertia.
+    DynamicsData c, e;
+    ASSERT_TRUE(inverseDynamics(dm_with, nullptr, nullptr, 0, smooth(t), c).ok());
+    ASSERT_TRUE(inverseDynamics(dm_without, nullptr, nullptr, 0, smooth(t), e).ok());
+    EXPECT_EQ(c.torque_Nm, e.torque_Nm);
+  }
+  // The model says which payloads are point masses, and only those.
+  auto mentions = [](const DynamicsModel& dm, const std::string& word) {
+    for (const std::string& n : dm.notes)
+      if (n.find(word) != std::string::npos) return true;
+    return false;
+  };
+  EXPECT_FALSE(mentions(dm_with, "point mass"));
+  EXPECT_TRUE(mentions(dm_without, "payload camera: a point mass"));
+}
+
+DutyCycleSpec sinusoidCycle() {
+  DutyCycleSpec d;
+  d.name = "wave";
+  d.duration_s = 3;
+  d.sinusoids = {{2, 0.01, 0.5, 0.3}, {3, 0.1, 0.25, 1.0}, {2, 0.002, 3.0, 0.0}};
+  return d;
+}
+
+DutyCycleSpec moveCycle() {
+  DutyCycleSpec d;
+  d.name = "steps";
+  MoveSpec a, b, c;
+  a.to = {0.02, 0, 0, 0, 0, 0};
+  a.duration_s = 0.4;
+  a.dwell_s = 0.2;
+  b.to = {-0.02, 0, 0, 0, 0, 0.17};
+  b.duration_s = 0.6;
+  c.duration_s = 0.4;
+  c.dwell_s = 0.1;
+  d.moves = {a, b, c};
+  d.duration_s = 1.7;
+  return d;
+}
+
+TEST(Trajectory, NamedSinusoidsAreTheirClosedFormWithConsistentDerivatives) {
+  const NamedDutyCycle c(sinusoidCycle());
+  EXPECT_EQ(c.duration_s(), 3.0);
+  for (double t : {0.0, 0.77, 1.9, 3.0}) {
+    const MotionState s = c.at(t);
+    EXPECT_NEAR(s.q(2), 0.01 * std::sin(M_PI * t + 0.3) + 0.002 * std::sin(6 * M_PI * t), 1e-17);
+    EXPECT_NEAR(s.q(3), 0.1 * std::sin(0.5 * M_PI * t + 1.0), 1e-16);
+    EXPECT_EQ(s.q(0), 0.0);
+    const double h = 1e-5;
+    if (t > h && t < 3 - h) {
+      const MotionState m = c.at(t - h), p = c.at(t + h);
+      for (int k = 0; k < 6; ++k) {
+        EXPECT_NEAR(s.qd(k), (p.q(k) - m.q(k)) / (2 * h), 1e-9) << k;
+        EXPECT_NEAR(s.qdd(k), (p.qd(k) - m.qd(k)) / (2 * h), 1e-8) << k;
+      }
+    }
+  }
+}
+
+TEST(Trajectory, NamedMovesArriveAtRestAndHoldTheirTargets) {
+  const NamedDutyCycle c(moveCycle());
+  EXPECT_EQ(c.duration_s(), 1.7);
+  // Starts at home at rest; each move ends at its target at rest; the dwell holds it.
+  EXPECT_EQ(c.at(0).q, Vec6::Zero());
+  EXPECT_EQ(c.at(0).qd, Vec6::Zero());
+  EXPECT_NEAR(c.at(0.4).q(0), 0.02, 1e-17);
+  EXPECT_NEAR(c.at(0.5).q(0), 0.02, 1e-17);
+  EXPECT_EQ(c.at(0.5).qd, Vec6::Zero());
+  EXPECT_NEAR(c.at(1.2).q(5), 0.17, 1e-16);
+  EXPECT_EQ(c.at(1.7).q, Vec6::Zero());
+  // Halfway through a cubic move: the midpoint, at 1.5 times the mean speed, with no acceleration.
+  const MotionState mid = c.at(0.6 + 0.3);
+  EXPECT_NEAR(mid.q(0), 0.0, 1e-16);  // a few ulps of the 0.02 m amplitude
+  EXPECT_NEAR(mid.qd(0), 1.5 * (-0.04) / 0.6, 1e-15);
+  EXPECT_NEAR(mid.qdd(0), 0.0, 1e-13);
+  // Position and velocity are continuous at every junction.
+  for (double tj : {0.4, 0.6, 1.2, 1.6}) {
+    const MotionState m = c.at(tj - 1e-9), p = c.at(tj + 1e-9);
+    EXPECT_NEAR((p.q - m.q).norm(), 0.0, 1e-9) << tj;
+    EXPECT_NEAR((p.qd - m.qd).norm(), 0.0, 1e-6) << tj;
+  }
+  // Velocity is the time derivative of the position inside a move.
+  const double h = 1e-6, t = 0.83;
+  EXPECT_NEAR(c.at(t).qd(0), (c.at(t + h).q(0) - c.at(t - h).q(0)) / (2 * h), 1e-9);
+  EXPECT_NEAR(c.at(t).qdd(5), (c.at(t + h).qd(5) - c.at(t - h).qd(5)) / (2 * h), 1e-6);
+}
+
+TEST(Trajectory, DutyCyclesAreReadInTheFilesUnitsAndBadOnesNameThePath) {
+  const DesignSpec spec = loadDesignFile(test::repoPath("tests/data/seed-duty-cycles.json"));
+  ASSERT_EQ(spec.motors->duty_cycles.size(), 2u);
+  const DutyCycleSpec& w = spec.motors->duty_cycles[0];
+  EXPECT_EQ(w.name, "wave");
+  EXPECT_EQ(w.sinusoids[0].coordinate, 2);
+  EXPECT_DOUBLE_EQ(w.sinusoids[0].amplitude, 0.015);  // 15 mm
+  EXPECT_DOUBLE_EQ(w.sinusoids[1].amplitude, 8 * M_PI / 180);
+  EXPECT_DOUBLE_EQ(w.sinusoids[1].phase_rad, M_PI / 2);
+  const DutyCycleSpec& st = spec.motors->duty_cycles[1];
+  EXPECT_DOUBLE_EQ(st.duration_s, 0.4 + 0.2 + 0.6 + 0.4 + 0.1);
+  EXPECT_DOUBLE_EQ(st.moves[1].to[5], 10 * M_PI / 180);
+  EXPECT_DOUBLE_EQ(st.moves[1].to[0], -0.02);
+  EXPECT_EQ(sizingDutyCycleNames(spec), (std::vector<std::string>{"wave", "steps"}));
+  EXPECT_EQ(sizingDutyCycleNames(seedSpec()), (std::vector<std::string>{"default"}));
+
+  const std::string text = readTextFile(test::repoPath("tests/data/seed-duty-cycles.json"));
+  auto error_of = [&](const std::string& from, const std::string& to) {
+    const std::size_t at = text.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    std::string t = text;
+    t.replace(at, from.size(), to);
+    try {
+      parseDesignText(t, "cycles.json");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("no error");
+  };
+  EXPECT_NE(error_of("\"coordinate\": \"z\"", "\"coordinate\": \"heave\"").find("at /motors/duty_cycles/0/sinusoids/0/coordinate"), std::string::npos);
+  EXPECT_NE(error_of("\"name\": \"steps\"", "\"name\": \"wave\"").find("\"wave\" repeats"), std::string::npos);
+  EXPECT_NE(error_of("\"name\": \"steps\"", "\"name\": \"default\"").find("other than \"default\""), std::string::npos);
+  EXPECT_NE(error_of("\"duration_s\": 0.6", "\"duration_s\": 0").find("at /motors/duty_cycles/1/moves/1/duration_s"), std::string::npos);
+  EXPECT_NE(error_of("\"x\": 20", "\"surge\": 20").find("at /motors/duty_cycles/1/moves/0/to"), std::string::npos);
+  EXPECT_NE(error_of("\"sinusoids\": [", "\"moves\": [], \"sinusoids\": [").find("exactly one of"), std::string::npos);
+  // An unknown name, asked for by a command, lists the cycles there are.
+  std::vector<std::string> notes;
+  const Platform p = buildPlatform(spec);
+  try {
+    makeDutyCycle(p, spec, "wav", notes);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("did you mean \"wave\"?"), std::string::npos) << e.what();
+    EXPECT_EQ(e.json_path(), "/motors/duty_cycles");
+  }
+  EXPECT_EQ(makeDutyCycle(p, spec, "steps", notes)->duration_s(), st.duration_s);
+  EXPECT_EQ(makeDutyCycle(p, spec, "default", notes)->name(), "default");
+}
+
 }  // namespace
 }  // namespace counterpoise

@@ -96,5 +96,24 @@ TEST(DynamicsCli, BadTrajectoryExitsTwoNamingTheLineAndAnUnreachableOneExitsThre
   EXPECT_EQ(rate.code, 2);
 }
 
+TEST(DynamicsCli, ANamedDutyCycleRunsAndAnUnknownNameExitsTwoWithTheNames) {
+  const std::string design = test::repoPath("tests/data/seed-duty-cycles.json");
+  const test::CliRun r = run({"dynamics", design, "--duty-cycle", "steps", "--json", "--rate", "200"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["motion"], "duty cycle steps");
+  EXPECT_DOUBLE_EQ(j["duration_s"].get<double>(), 1.7);
+  EXPECT_EQ(j["steps"].get<long long>(), 341);
+  // Without a name, the design's first cycle.
+  const test::CliRun first = run({"dynamics", design, "--json", "--rate", "100"});
+  ASSERT_EQ(first.code, 0) << first.err;
+  EXPECT_EQ(nlohmann::json::parse(first.out)["motion"], "duty cycle wave");
+  const test::CliRun bad = run({"dynamics", design, "--duty-cycle", "step"});
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.err.find("at /motors/duty_cycles: expected the name of a duty cycle: \"step\" is not one; did you mean \"steps\"?"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("\"default\", \"wave\", \"steps\""), std::string::npos) << bad.err;
+  EXPECT_EQ(run({"dynamics", design, "--duty-cycle", "wave", "--trajectory", "x.csv"}).code, 2);
+}
+
 }  // namespace
 }  // namespace counterpoise

@@ -34,10 +34,12 @@ INSTANTIATE_TEST_SUITE_P(Shipped, VerifyDesigns,
 // Along the default duty cycle (issue 11): MuJoCo driven by Counterpoise's torques with a stiff PD
 // correction. The correction is what MuJoCo's dynamics need beyond Counterpoise's; its RMS is
 // about 2e-4 of the cycle's torque scale (the peaks sit at the cycle's acceleration steps).
-double motionRms(const std::vector<std::string>& extra, int expect_code) {
+double motionRms(const std::vector<std::string>& extra, int expect_code, const std::string& cycle = "") {
   std::vector<std::string> args = {"verify"};
   args.insert(args.end(), extra.begin(), extra.end());
-  args.insert(args.end(), {"--duty-cycle", "--json", "--quiet"});
+  args.push_back("--duty-cycle");
+  if (!cycle.empty()) args.push_back(cycle);
+  args.insert(args.end(), {"--json", "--quiet"});
   const test::CliRun r = test::run(args);
   EXPECT_EQ(r.code, expect_code) << r.out << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
@@ -55,6 +57,14 @@ TEST(VerifyMotion, ACompensatedDesignAgreesToo) {
   const std::string out = ::testing::TempDir() + "verify_motion_tc.json";
   ASSERT_EQ(test::run({"optimise", test::repoPath("designs/seed-6rss.json"), "--strategy", "torsion+central", "--samples", "4000", "--out", out, "--quiet"}).code, 0);
   EXPECT_LT(motionRms({out}, 0), 1e-3);
+}
+
+// A named cycle (motors.duty_cycles) with a payload whose own inertia the design gives: the
+// exported body carries it, so the dynamics' inertia tensor is checked too.
+TEST(VerifyMotion, NamedCyclesWithAPayloadsOwnInertiaAgree) {
+  const std::string design = test::repoPath("tests/data/seed-duty-cycles.json");
+  EXPECT_LT(motionRms({design, "--payload", "camera"}, 0, "steps"), 1e-3);
+  EXPECT_LT(motionRms({design, "--payload", "camera"}, 0, "wave"), 1e-3);
 }
 
 TEST(VerifyMotion, DoubledCrankInertiaInTheModelIsCaught) {

@@ -103,7 +103,10 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   vf->add_option("--drift-deg", verify.drift_deg, "Max open-loop rotation in 0.2 s, deg (default 0.5)");
   vf->add_option("--crank-mass-factor", verify.crank_mass_factor, "Fault injection for testing the check: scale crank masses in the model");
   auto* vt = vf->add_option("--trajectory", verify.trajectory, "Drive the model along this motion (CSV t_s,x,y,z,roll,pitch,yaw) instead of holding poses");
-  vf->add_flag("--duty-cycle", verify.duty_cycle, "Drive the model along the default duty cycle (docs/dynamics.md)")->excludes(vt);
+  vf->add_option("--duty-cycle", verify.duty_cycle, "Drive the model along a duty cycle: one the design names (motors.duty_cycles), or \"default\" (the default when no name is given; docs/dynamics.md)")
+      ->expected(0, 1)
+      ->default_str("default")
+      ->excludes(vt);
   vf->add_option("--payload", verify.payload, "Payload case for --trajectory / --duty-cycle (default: the first)");
   vf->add_option("--motion-tolerance", verify.motion_tolerance, "Max RMS torque difference along a motion, relative to its torque scale (default 0.01)");
   vf->add_flag("--json", verify.json, "Print the results as JSON");
@@ -112,7 +115,8 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   DynamicsCliOptions dynamics;
   CLI::App* dy = app.add_subcommand("dynamics", "Each motor's torque along a motion: gravity, compensation and inertia (docs/dynamics.md)");
   dy->add_option("design", dynamics.design_path, "Design file (JSON)")->required();
-  dy->add_option("--trajectory", dynamics.trajectory, "CSV t_s,x,y,z,roll,pitch,yaw: offsets from home in the design's units (default: the default duty cycle)");
+  auto* dt = dy->add_option("--trajectory", dynamics.trajectory, "CSV t_s,x,y,z,roll,pitch,yaw: offsets from home in the design's units (default: the design's first duty cycle, or the default one)");
+  dy->add_option("--duty-cycle", dynamics.duty_cycle, "A duty cycle the design names (motors.duty_cycles), or \"default\"")->excludes(dt);
   dy->add_option("--strategy", dynamics.strategy, "Optimise this compensation strategy first and apply it (default: the design's installed compensation, if any)");
   dy->add_option("--payload", dynamics.payload, "One payload case (default: the case with the highest peak)");
   dy->add_option("--rate", dynamics.rate_Hz, "Time steps per second (default 1000)");

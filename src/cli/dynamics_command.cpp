@@ -91,10 +91,9 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
   if (o.trajectory) {
     motion = std::make_unique<SplineMotion>(readTrajectoryCsv(*o.trajectory, spec.units));
   } else {
-    auto cycle = std::make_unique<DefaultDutyCycle>(platform, spec);
-    for (const std::string& n : cycle->notes()) notes.push_back(n);
-    motion = std::move(cycle);
+    motion = makeDutyCycle(platform, spec, o.duty_cycle ? *o.duty_cycle : sizingDutyCycleNames(spec).front(), notes);
   }
+  const std::string what = o.trajectory ? *o.trajectory : motion->name() == "default" ? std::string("default duty cycle") : "duty cycle " + motion->name();
   notes.push_back("motor rotor inertia is not included (the design names no motor); add it as crank inertia about the axis if known");
 
   int load_lo = 0, load_hi = static_cast<int>(platform.loads.size());
@@ -178,7 +177,7 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
     j["design"] = platform.name;
     j["strategy"] = strategy_name;
     j["payload"] = payload;
-    j["motion"] = o.trajectory ? *o.trajectory : std::string("default duty cycle");
+    j["motion"] = what;
     j["duration_s"] = T;
     j["rate_Hz"] = o.rate_Hz;
     j["steps"] = r.steps.size();
@@ -193,15 +192,16 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
     return kExitOk;
   }
   out << fmt::format("counterpoise dynamics: {} | compensation {} | payload \"{}\"\n", platform.name, strategy_name, payload);
-  out << fmt::format("motion: {}, {:.4g} s, {} steps at {:.6g} Hz\n", o.trajectory ? *o.trajectory : std::string("default duty cycle"), T,
+  out << fmt::format("motion: {}, {:.4g} s, {} steps at {:.6g} Hz\n", what, T,
                      r.steps.size(), o.rate_Hz);
   out << fmt::format("{:>5} {:>16} {:>15} {:>23} {:>18} {:>16}\n", "motor", "peak torque [N m]", "RMS torque [N m]", "peak static torque [N m]",
                      "peak speed [rad/s]", "peak power [W]");
   for (int i = 0; i < kLegs; ++i)
     out << fmt::format("{:>5} {:>16.6g} {:>15.6g} {:>23.6g} {:>18.6g} {:>16.6g}\n", i + 1, r.peak(i), rms(i), r.peak_static(i), r.peak_speed(i),
                        r.peak_power(i));
-  out << fmt::format("worst: motor {} at t = {:.6g} s, {:.6g} N m ({:.1f} % above the largest static torque on this motion)\n", r.worst_leg + 1,
-                     r.worst_t, r.worst, 100 * (r.worst / std::max(1e-300, r.peak_static.maxCoeff()) - 1));
+  const double raise = 100 * (r.worst / std::max(1e-300, r.peak_static.maxCoeff()) - 1);
+  out << fmt::format("worst: motor {} at t = {:.6g} s, {:.6g} N m ({:.1f} % {} the largest static torque on this motion)\n", r.worst_leg + 1,
+                     r.worst_t, r.worst, std::abs(raise), raise >= 0 ? "above" : "below");
   out << "assumed, and left out:\n";
   for (const std::string& n2 : notes) out << "  - " << n2 << "\n";
   if (o.out_dir) out << "wrote " << *o.out_dir << "/dynamics.csv\n";

@@ -8,6 +8,7 @@ namespace counterpoise {
 struct DynamicsCliOptions {
   std::string design_path;
   std::optional<std::string> trajectory;  // CSV t_s,x,y,z,roll,pitch,yaw; default: the default duty cycle
+  std::optional<std::string> duty_cycle;  // a name from motors.duty_cycles, or "default"
   std::optional<std::string> strategy;    // optimise this strategy first and apply it
   std::optional<std::string> payload;     // one payload case; default: the one with the highest peak
   double rate_Hz = 1000;

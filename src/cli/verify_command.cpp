@@ -81,14 +81,16 @@ int runVerifyMotion(const VerifyOptions& o, std::ostream& out, std::ostream& err
   std::unique_ptr<Motion> motion;
   if (o.trajectory)
     motion = std::make_unique<SplineMotion>(readTrajectoryCsv(*o.trajectory, spec.units));
-  else
-    motion = std::make_unique<DefaultDutyCycle>(platform, spec);
+  else {
+    std::vector<std::string> cycle_notes;
+    motion = makeDutyCycle(platform, spec, *o.duty_cycle, cycle_notes);
+  }
   const DynamicsModel dm = buildDynamicsModel(platform, spec, ins.model ? ins.model->addedInertiaKgm2(ins.inst.params) : Vec6::Zero());
   Progress progress("simulating the motion", o.quiet);
   progress.update(0, 1);
   const MotionVerify r = verifyMotion(platform, dm, *motion, ins.use(), load, o.motion_tolerance, o.crank_mass_factor);
   progress.finish();
-  const std::string what = o.trajectory ? *o.trajectory : std::string("default duty cycle");
+  const std::string what = o.trajectory ? *o.trajectory : motion->name() == "default" ? std::string("default duty cycle") : "duty cycle " + motion->name();
   if (o.json) {
     nlohmann::ordered_json j;
     j["design"] = platform.name;

@@ -24,7 +24,7 @@ struct VerifyOptions {
   bool quiet = false;
   // Along a motion instead of at poses: a trajectory file, or the default duty cycle.
   std::optional<std::string> trajectory;
-  bool duty_cycle = false;
+  std::optional<std::string> duty_cycle;  // a name from motors.duty_cycles, or "default"
   std::optional<std::string> payload;
   double motion_tolerance = 0.01;  // RMS torque difference over the cycle's torque scale
 };

@@ -1,6 +1,7 @@
 // Design file format v1 (docs/design-format.md). Converts to SI at the edge.
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <filesystem>
@@ -169,39 +170,103 @@ void readJoints(const Cursor& p, const Units& u, DesignSpec& d) {
         j.fail("legs " + std::to_string(a + 1) + " and " + std::to_string(b + 1) + " share a platform joint");
 }
 
+const std::vector<std::string> kPoseCoordinates = {"x", "y", "z", "roll", "pitch", "yaw"};
+
+// The scale of pose coordinate k: the file's length unit for x, y, z, its angle unit for the rest.
+double coordinateScale(int k, const Units& u) { return k < 3 ? u.length_m : u.angle_rad; }
+
+// motors.duty_cycles (docs/design-format.md section 9.12).
+std::vector<DutyCycleSpec> readDutyCycles(const Cursor& a, const Units& u) {
+  std::vector<DutyCycleSpec> out;
+  const std::size_t n = a.arraySize(1, 64);
+  std::set<std::string> names;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Cursor c = a.at(i);
+    c.allowOnlyKeys({"name", "description", "duration_s", "sinusoids", "moves"});
+    DutyCycleSpec dc;
+    dc.path = c.path();
+    dc.name = c.at("name").string();
+    if (dc.name.empty()) c.at("name").fail("expected a non-empty name");
+    if (dc.name == "default") c.at("name").fail("expected a name other than \"default\" (the built-in cycle)");
+    if (!names.insert(dc.name).second) c.at("name").fail("expected a unique duty-cycle name; \"" + dc.name + "\" repeats");
+    if (c.has("description")) c.at("description").string();
+    if (c.has("sinusoids") == c.has("moves")) c.fail("expected exactly one of \"sinusoids\" and \"moves\"");
+    if (c.has("sinusoids")) {
+      dc.duration_s = c.at("duration_s").positive();
+      const Cursor ss = c.at("sinusoids");
+      const std::size_t m = ss.arraySize(1, 64);
+      for (std::size_t j = 0; j < m; ++j) {
+        const Cursor t = ss.at(j);
+        t.allowOnlyKeys({"coordinate", "amplitude", "frequency_Hz", "phase"});
+        SinusoidSpec s;
+        const std::string k = t.at("coordinate").oneOf(kPoseCoordinates);
+        s.coordinate = static_cast<int>(std::find(kPoseCoordinates.begin(), kPoseCoordinates.end(), k) - kPoseCoordinates.begin());
+        s.amplitude = t.at("amplitude").number(coordinateScale(s.coordinate, u));
+        s.frequency_Hz = t.at("frequency_Hz").positive();
+        if (t.has("phase")) s.phase_rad = t.at("phase").number(u.angle_rad);
+        dc.sinusoids.push_back(s);
+      }
+    } else {
+      if (c.has("duration_s")) c.at("duration_s").fail("expected no duration_s with moves (each move gives its own)");
+      const Cursor ms = c.at("moves");
+      const std::size_t m = ms.arraySize(1, 10000);
+      for (std::size_t j = 0; j < m; ++j) {
+        const Cursor t = ms.at(j);
+        t.allowOnlyKeys({"to", "duration_s", "dwell_s"});
+        MoveSpec mv;
+        const Cursor to = t.at("to");
+        to.requireObject();
+        to.allowOnlyKeys(kPoseCoordinates);
+        for (int k = 0; k < 6; ++k)
+          if (to.has(kPoseCoordinates[static_cast<std::size_t>(k)]))
+            mv.to[static_cast<std::size_t>(k)] = to.at(kPoseCoordinates[static_cast<std::size_t>(k)]).number(coordinateScale(k, u));
+        mv.duration_s = t.at("duration_s").positive();
+        if (t.has("dwell_s")) mv.dwell_s = t.at("dwell_s").nonNegative();
+        dc.duration_s += mv.duration_s + mv.dwell_s;
+        dc.moves.push_back(mv);
+      }
+    }
+    out.push_back(dc);
+  }
+  return out;
+}
+
+// [Ixx, Iyy, Izz, Ixy, Ixz, Iyz] in kg m^2: a physical inertia tensor.
+Eigen::Matrix3d readInertia(const Cursor& in) {
+  in.arraySize(6, 6);
+  double v[6];
+  for (int i = 0; i < 6; ++i) v[i] = in.at(static_cast<std::size_t>(i)).number();
+  Eigen::Matrix3d I;
+  I << v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2];
+  const Eigen::Vector3d eig = I.selfadjointView<Eigen::Lower>().eigenvalues();
+  if (eig.minCoeff() < -1e-12 * std::max(1.0, eig.maxCoeff()))
+    in.fail("expected a positive semi-definite inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]");
+  // Triangle inequality of principal moments (a physical body).
+  if (eig(0) + eig(1) < eig(2) * (1 - 1e-9))
+    in.fail("expected principal moments that satisfy the triangle inequality (I1 + I2 >= I3)");
+  return I;
+}
+
 void readPlatform(const Cursor& root, const Units& u, DesignSpec& d) {
   const Cursor p = root.at("platform");
   p.allowOnlyKeys({"joints", "mass_kg", "com", "inertia_kgm2", "payloads"});
   readJoints(p, u, d);
   d.platform.mass_kg = p.at("mass_kg").nonNegative();
   d.platform.com_P = p.at("com").vec3(u.length_m);
-  if (p.has("inertia_kgm2")) {
-    const Cursor in = p.at("inertia_kgm2");
-    in.arraySize(6, 6);
-    double v[6];
-    for (int i = 0; i < 6; ++i) v[i] = in.at(static_cast<std::size_t>(i)).number();
-    Eigen::Matrix3d I;
-    I << v[0], v[3], v[4], v[3], v[1], v[5], v[4], v[5], v[2];
-    const Eigen::Vector3d eig = I.selfadjointView<Eigen::Lower>().eigenvalues();
-    if (eig.minCoeff() < -1e-12 * std::max(1.0, eig.maxCoeff()))
-      in.fail("expected a positive semi-definite inertia [Ixx, Iyy, Izz, Ixy, Ixz, Iyz]");
-    // Triangle inequality of principal moments (a physical body).
-    if (eig(0) + eig(1) < eig(2) * (1 - 1e-9))
-      in.fail("expected principal moments that satisfy the triangle inequality (I1 + I2 >= I3)");
-    d.platform.inertia_kgm2 = I;
-  }
+  if (p.has("inertia_kgm2")) d.platform.inertia_kgm2 = readInertia(p.at("inertia_kgm2"));
   const Cursor pl = p.at("payloads");
   const std::size_t n = pl.arraySize(1, 64);
   std::set<std::string> names;
   for (std::size_t i = 0; i < n; ++i) {
     const Cursor c = pl.at(i);
-    c.allowOnlyKeys({"name", "mass_kg", "com"});
+    c.allowOnlyKeys({"name", "mass_kg", "com", "inertia_kgm2"});
     PayloadSpec s;
     s.name = c.at("name").string();
     if (s.name.empty()) c.at("name").fail("expected a non-empty name");
     if (!names.insert(s.name).second) c.at("name").fail("expected a unique payload name; \"" + s.name + "\" repeats");
     s.mass_kg = c.at("mass_kg").nonNegative();
     s.com_P = c.at("com").vec3(u.length_m);
+    if (c.has("inertia_kgm2")) s.inertia_kgm2 = readInertia(c.at("inertia_kgm2"));
     d.platform.payloads.push_back(s);
   }
 }
@@ -507,7 +572,7 @@ DesignSpec parseDesignText(const std::string& text, const std::string& file_labe
   if (root.has("motors")) {
     const Cursor m = root.at("motors");
     m.allowOnlyKeys({"safety_factor", "gear_ratio", "gear_efficiency", "required_crank_speed",
-                     "required_crank_acceleration", "candidates"});
+                     "required_crank_acceleration", "candidates", "duty_cycles"});
     MotorsSpec ms;
     if (m.has("safety_factor")) {
       ms.safety_factor = m.at("safety_factor").positive();
@@ -527,6 +592,7 @@ DesignSpec parseDesignText(const std::string& text, const std::string& file_labe
       const std::size_t n = c.arraySize(1, 1000);
       for (std::size_t i = 0; i < n; ++i) ms.candidates.push_back(c.at(i).string());
     }
+    if (m.has("duty_cycles")) ms.duty_cycles = readDutyCycles(m.at("duty_cycles"), d.units);
     d.motors = ms;
   }
   return d;

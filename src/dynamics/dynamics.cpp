@@ -100,10 +100,17 @@ DynamicsModel buildDynamicsModel(const Platform& platform, const DesignSpec& spe
   const Mat3 I_plat = spec.platform.inertia_kgm2 ? *spec.platform.inertia_kgm2 : defaultPlatformInertia(platform);
   if (!d.platform_inertia_from_design)
     d.notes.push_back("the design gives no platform inertia (platform.inertia_kgm2): a uniform disc through the joint circle is assumed");
-  d.notes.push_back("payloads are point masses at their centres of mass (their own inertia is not modelled)");
+  std::string point_masses;
+  for (const PayloadSpec& ps : spec.platform.payloads)
+    if (ps.mass_kg > 0 && !ps.inertia_kgm2) point_masses += (point_masses.empty() ? "" : ", ") + ps.name;
+  if (!point_masses.empty())
+    d.notes.push_back("payload " + point_masses + ": a point mass at its centre of mass (the design gives no payloads[].inertia_kgm2)");
   // Parallel-axis theorem (Steiner): I_G = sum (I_k + m_k (|d_k|^2 1 - d_k d_k^T)), d_k = c_k - c_G.
   auto steiner = [](double mk, const Vec3& dk) { return Mat3(mk * (dk.squaredNorm() * Mat3::Identity() - dk * dk.transpose())); };
-  for (const LoadCase& lc : platform.loads) {
+  for (std::size_t l = 0; l < platform.loads.size(); ++l) {
+    const LoadCase& lc = platform.loads[l];
+    // Load cases are the design's payloads, in order (buildPlatform).
+    const std::optional<Eigen::Matrix3d>& I_payload = spec.platform.payloads[l].inertia_kgm2;
     RigidBodyInertia b;
     b.mass_kg = lc.platform_payload_mass_kg;
     b.com_P = lc.platform_payload_com_P;
@@ -112,6 +119,7 @@ DynamicsModel buildDynamicsModel(const Platform& platform, const DesignSpec& spe
                                       lc.payload_mass_kg)
                                : Vec3(lc.platform_payload_com_P);
     b.inertia_com_P = I_plat + steiner(platform.platform_mass_kg, platform.platform_com_P - b.com_P) + steiner(lc.payload_mass_kg, c_payload - b.com_P);
+    if (I_payload) b.inertia_com_P += *I_payload;
     d.bodies.push_back(b);
   }
   d.reflected_rotor_inertia_kgm2 = reflected_rotor_inertia_kgm2;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "counterpoise/design/errors.hpp"
+#include "counterpoise/design/parse.hpp"
 #include "counterpoise/kinematics/reachability.hpp"
 
 namespace counterpoise {
@@ -209,6 +210,79 @@ MotionState DefaultDutyCycle::at(double t_s) const {
     t0 += 2 * T;
   }
   return s;
+}
+
+}  // namespace counterpoise
+
+namespace counterpoise {
+
+NamedDutyCycle::NamedDutyCycle(const DutyCycleSpec& spec) : spec_(spec) {
+  double t = 0;
+  for (const MoveSpec& m : spec_.moves) {
+    move_start_s_.push_back(t);
+    t += m.duration_s + m.dwell_s;
+  }
+}
+
+MotionState NamedDutyCycle::at(double t_s) const {
+  MotionState s;
+  const double t = std::clamp(t_s, 0.0, spec_.duration_s);
+  for (const SinusoidSpec& w : spec_.sinusoids) {
+    const double om = 2 * M_PI * w.frequency_Hz, ph = om * t + w.phase_rad;
+    s.q(w.coordinate) += w.amplitude * std::sin(ph);
+    s.qd(w.coordinate) += w.amplitude * om * std::cos(ph);
+    s.qdd(w.coordinate) -= w.amplitude * om * om * std::sin(ph);
+  }
+  if (spec_.moves.empty()) return s;
+  // The move that contains t (the last one whose start is at or before it).
+  const std::size_t j = static_cast<std::size_t>(std::upper_bound(move_start_s_.begin(), move_start_s_.end(), t) - move_start_s_.begin()) - 1;
+  const MoveSpec& m = spec_.moves[j];
+  const std::array<double, 6> zero{};
+  const std::array<double, 6>& from = j == 0 ? zero : spec_.moves[j - 1].to;
+  const double T = m.duration_s, tau = t - move_start_s_[j];
+  for (int k = 0; k < 6; ++k) {
+    const double d = m.to[static_cast<std::size_t>(k)] - from[static_cast<std::size_t>(k)];
+    if (tau >= T) {
+      s.q(k) = m.to[static_cast<std::size_t>(k)];
+      continue;
+    }
+    const double u = tau / T;
+    s.q(k) = from[static_cast<std::size_t>(k)] + d * u * u * (3 - 2 * u);
+    s.qd(k) = d * 6 * u * (1 - u) / T;
+    s.qdd(k) = d * (6 - 12 * u) / (T * T);
+  }
+  return s;
+}
+
+std::unique_ptr<Motion> makeDutyCycle(const Platform& platform, const DesignSpec& spec, const std::string& name,
+                                      std::vector<std::string>& notes) {
+  const std::vector<DutyCycleSpec> none;
+  const std::vector<DutyCycleSpec>& named = spec.motors ? spec.motors->duty_cycles : none;
+  if (name.empty() || name == "default") {
+    auto c = std::make_unique<DefaultDutyCycle>(platform, spec);
+    for (const std::string& n : c->notes()) notes.push_back(n);
+    return c;
+  }
+  for (const DutyCycleSpec& d : named)
+    if (d.name == name) return std::make_unique<NamedDutyCycle>(d);
+  std::vector<std::string> names = {"default"};
+  std::string known = "\"default\"";
+  for (const DutyCycleSpec& d : named) {
+    names.push_back(d.name);
+    known += ", \"" + d.name + "\"";
+  }
+  const std::string near = closestMatch(name, names);
+  throw InputError(spec.source_file, "/motors/duty_cycles",
+                   "expected the name of a duty cycle: \"" + name + "\" is not one" + (near.empty() ? std::string() : "; did you mean \"" + near + "\"?") +
+                       " (the design has " + known + ")");
+}
+
+std::vector<std::string> sizingDutyCycleNames(const DesignSpec& spec) {
+  std::vector<std::string> names;
+  if (spec.motors)
+    for (const DutyCycleSpec& d : spec.motors->duty_cycles) names.push_back(d.name);
+  if (names.empty()) names.push_back("default");
+  return names;
 }
 
 }  // namespace counterpoise

@@ -303,9 +303,12 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   DutyCycleTrace cycle;
   if (cmp.sized) {
     if (options.progress) options.progress("duty cycle", 0, 1);
-    cycle = traceDefaultDutyCycle(m, spec, 1000);
+    cycle = traceDutyCycles(m, spec, 1000);
     cmp.cycle_ok = cycle.ok;
     cmp.cycle_message = cycle.message;
+    cmp.cycle_name = cycle.name;
+    cmp.cycle_segments = cycle.segment_names;
+    cmp.cycle_is_default = cycle.name == "default duty cycle";
     cmp.cycle_duration_s = cycle.duration_s;
     cmp.cycle_rate_Hz = cycle.rate_Hz;
     cmp.cycle_steps = static_cast<long long>(cycle.states.size());
@@ -354,10 +357,15 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   return cmp;
 }
 
+std::string cycleDescription(const Comparison& c) {
+  if (c.cycle_is_default) return "Each coordinate in turn to its workspace limits and back at the required crank speed or acceleration";
+  return "The design's own motions (motors.duty_cycles), one after another; each is held to the continuous envelope by its own RMS";
+}
+
 std::string motorLabel(const Comparison& c, const StrategyRun& r) {
   if (!c.sized) return "";
   if (!r.result.summary.IsSolutionUsable()) return "solver failed: not sized";
-  if (c.cycle_ok) return r.duty.fits ? r.duty.name : "none fits the duty cycle";
+  if (c.cycle_ok) return r.duty.fits ? r.duty.name : "none fits the " + c.cycle_name;
   return r.motor.fits ? r.motor.name : "none fits";
 }
 

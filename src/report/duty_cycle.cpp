@@ -10,39 +10,52 @@
 
 namespace counterpoise {
 
-DutyCycleTrace traceDefaultDutyCycle(const Platform& platform, const DesignSpec& spec, double rate_Hz) {
+DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec, double rate_Hz) {
   DutyCycleTrace tr;
-  tr.name = "default duty cycle";
   tr.rate_Hz = rate_Hz;
-  std::unique_ptr<DefaultDutyCycle> cycle;
+  const std::vector<std::string> names = sizingDutyCycleNames(spec);
+  const bool is_default = names.size() == 1 && names[0] == "default";
+  if (is_default) {
+    tr.name = "default duty cycle";
+  } else {
+    tr.name = names.size() == 1 ? "duty cycle " : "duty cycles ";
+    for (std::size_t k = 0; k < names.size(); ++k) tr.name += (k ? ", " : "") + names[k];
+  }
+  std::vector<std::unique_ptr<Motion>> cycles;
   try {
-    cycle = std::make_unique<DefaultDutyCycle>(platform, spec);
+    for (const std::string& n : names) cycles.push_back(makeDutyCycle(platform, spec, n, tr.notes));
   } catch (const InputError& e) {
     tr.message = e.expected();
     return tr;
   }
   const DynamicsModel dm = buildDynamicsModel(platform, spec);
-  tr.notes = dm.notes;
-  for (const std::string& n : cycle->notes()) tr.notes.push_back(n);
-  tr.duration_s = cycle->duration_s();
-  const long long n = static_cast<long long>(std::floor(tr.duration_s * rate_Hz + 1e-9)) + 1;
+  tr.notes.insert(tr.notes.begin(), dm.notes.begin(), dm.notes.end());
   const int loads = static_cast<int>(platform.loads.size());
   tr.base_Nm.assign(static_cast<std::size_t>(loads), {});
   DynamicsData d;
-  for (long long k = 0; k < n; ++k) {
-    const double t = std::min(tr.duration_s, static_cast<double>(k) / rate_Hz);
-    const MotionState s = cycle->at(t);
-    for (int l = 0; l < loads; ++l) {
-      const DynamicsStatus st = inverseDynamics(dm, nullptr, nullptr, l, s, d);
-      if (!st.ok()) {
-        tr.message = fmt::format("the default duty cycle leaves the reachable set at t = {:.4g} s", t);
-        return tr;
+  for (const std::unique_ptr<Motion>& cycle : cycles) {
+    const double T = cycle->duration_s();
+    const long long n = static_cast<long long>(std::floor(T * rate_Hz + 1e-9)) + 1;
+    tr.segment_names.push_back(cycle->name());
+    tr.segment_start.push_back(tr.states.size());
+    for (long long k = 0; k < n; ++k) {
+      const double t = std::min(T, static_cast<double>(k) / rate_Hz);
+      const MotionState s = cycle->at(t);
+      for (int l = 0; l < loads; ++l) {
+        const DynamicsStatus st = inverseDynamics(dm, nullptr, nullptr, l, s, d);
+        if (!st.ok()) {
+          tr.message = fmt::format("the {} leaves the reachable set at t = {:.4g} s{}", is_default ? "default duty cycle" : "duty cycle " + cycle->name(), t,
+                                   st.singular ? " (within the singularity margin)" : ", leg " + std::to_string(st.ik.leg + 1));
+          return tr;
+        }
+        tr.base_Nm[static_cast<std::size_t>(l)].push_back(d.torque_Nm);
       }
-      tr.base_Nm[static_cast<std::size_t>(l)].push_back(d.torque_Nm);
+      tr.t_s.push_back(tr.duration_s + t);
+      tr.states.push_back(s);
+      tr.omega_rad_s.push_back(d.omega_rad_s);
+      tr.alpha_rad_s2.push_back(d.alpha_rad_s2);
     }
-    tr.states.push_back(s);
-    tr.omega_rad_s.push_back(d.omega_rad_s);
-    tr.alpha_rad_s2.push_back(d.alpha_rad_s2);
+    tr.duration_s += T;
   }
   tr.ok = true;
   return tr;
@@ -56,11 +69,16 @@ DutyCycleDemand demandOnCycle(const DutyCycleTrace& tr, const Platform& platform
   const int loads = static_cast<int>(tr.base_Nm.size());
   dd.tau_min_Nm.resize(n);
   dd.tau_max_Nm.resize(n);
-  dd.Stt.assign(static_cast<std::size_t>(loads), Vec6::Zero());
-  dd.Sta.assign(static_cast<std::size_t>(loads), Vec6::Zero());
-  dd.Saa.assign(static_cast<std::size_t>(loads), Vec6::Zero());
+  const std::size_t segs = tr.segments();
+  dd.Stt.assign(segs * static_cast<std::size_t>(loads), Vec6::Zero());
+  dd.Sta.assign(segs * static_cast<std::size_t>(loads), Vec6::Zero());
+  dd.Saa.assign(segs * static_cast<std::size_t>(loads), Vec6::Zero());
+  dd.rms_speed_rad_s.assign(segs, Vec6::Zero());
   PoseData ik;
+  std::size_t seg = 0;
   for (std::size_t k = 0; k < n; ++k) {
+    while (k >= tr.segmentEnd(seg)) ++seg;
+    const std::size_t row = seg * static_cast<std::size_t>(loads);
     const MotionState& s = tr.states[k];
     Vec6 extra = added.cwiseProduct(tr.alpha_rad_s2[k]);  // counterweights' inertia
     Vec6 comp_static = Vec6::Zero();
@@ -75,15 +93,16 @@ DutyCycleDemand demandOnCycle(const DutyCycleTrace& tr, const Platform& platform
       const Vec6 tau = tr.base_Nm[static_cast<std::size_t>(l)][k] + extra;
       dd.tau_min_Nm[k] = l == 0 ? tau : Vec6(dd.tau_min_Nm[k].cwiseMin(tau));
       dd.tau_max_Nm[k] = l == 0 ? tau : Vec6(dd.tau_max_Nm[k].cwiseMax(tau));
-      dd.Stt[static_cast<std::size_t>(l)] += tau.cwiseAbs2();
-      dd.Sta[static_cast<std::size_t>(l)] += tau.cwiseProduct(a);
-      dd.Saa[static_cast<std::size_t>(l)] += a.cwiseAbs2();
+      dd.Stt[row + static_cast<std::size_t>(l)] += tau.cwiseAbs2();
+      dd.Sta[row + static_cast<std::size_t>(l)] += tau.cwiseProduct(a);
+      dd.Saa[row + static_cast<std::size_t>(l)] += a.cwiseAbs2();
       dd.peak_Nm = std::max(dd.peak_Nm, tau.cwiseAbs().maxCoeff());
     }
-    dd.rms_speed_rad_s += tr.omega_rad_s[k].cwiseAbs2();
+    dd.rms_speed_rad_s[seg] += tr.omega_rad_s[k].cwiseAbs2();
     dd.peak_speed_rad_s = std::max(dd.peak_speed_rad_s, tr.omega_rad_s[k].cwiseAbs().maxCoeff());
   }
-  dd.rms_speed_rad_s = (dd.rms_speed_rad_s / static_cast<double>(std::max<std::size_t>(1, n))).cwiseSqrt();
+  for (std::size_t g = 0; g < segs; ++g)
+    dd.rms_speed_rad_s[g] = (dd.rms_speed_rad_s[g] / static_cast<double>(std::max<std::size_t>(1, tr.segmentEnd(g) - tr.segment_start[g]))).cwiseSqrt();
   dd.ok = true;
   return dd;
 }
@@ -137,11 +156,13 @@ Evaluation evaluate(const MotorsSpec& ms, const MotorEntry& e, const DutyCycleTr
       ev.cycle_peak = std::max(ev.cycle_peak, t);
       use_at(t, tr.omega_rad_s[k](i));
     }
-  const double N = static_cast<double>(std::max<std::size_t>(1, dd.tau_min_Nm.size()));
+  const std::size_t loads = tr.base_Nm.size();
   for (std::size_t l = 0; l < dd.Stt.size(); ++l)
     for (int i = 0; i < kLegs; ++i) {
+      const std::size_t g = l / loads;  // the segment
+      const double N = static_cast<double>(std::max<std::size_t>(1, tr.segmentEnd(g) - tr.segment_start[g]));
       const double ms2 = (dd.Stt[l](i) + 2 * ev.J * dd.Sta[l](i) + ev.J * ev.J * dd.Saa[l](i)) / N;
-      const double trms = sf * std::sqrt(std::max(0.0, ms2)) / through, wrms = dd.rms_speed_rad_s(i) * ms.gear_ratio;
+      const double trms = sf * std::sqrt(std::max(0.0, ms2)) / through, wrms = dd.rms_speed_rad_s[g](i) * ms.gear_ratio;
       const double lim = envelopeTorqueNm(cont, wrms);
       const double u = trms == 0 ? 0.0 : lim > 0 ? trms / lim : std::numeric_limits<double>::infinity();
       if (u > ev.rms_use) {
@@ -201,7 +222,7 @@ DutyCycleChoice chooseMotorOnCycle(const MotorsSpec& ms, const std::vector<Motor
   c.cycle_peak_Nm = best_ev.cycle_peak;
   c.raise_over_holding_percent = holding > 0 ? 100 * (std::max(best_ev.cycle_peak, holding) / holding - 1) : 0;
   if (!c.fits)
-    c.note = fmt::format("no catalogue motor fits the duty cycle: the closest, {}, would need {:.0f} % more {} torque", best->name,
+    c.note = fmt::format("no catalogue motor fits the {}: the closest, {}, would need {:.0f} % more {} torque", tr.name, best->name,
                          100 * (best_ev.use() - 1), best_ev.peak_use >= best_ev.rms_use ? "peak" : "continuous");
   return c;
 }
@@ -216,7 +237,7 @@ CycleSeries cycleSeries(const DutyCycleTrace& tr, const DutyCycleDemand& dd, int
   const std::size_t stride = std::max<std::size_t>(1, (n + static_cast<std::size_t>(points) - 1) / static_cast<std::size_t>(points));
   for (std::size_t k = 0; k < n; k += stride) {
     const double hi = dd.tau_max_Nm[k](cs.leg), lo = dd.tau_min_Nm[k](cs.leg);
-    cs.t_s.push_back(tr.duration_s * static_cast<double>(k) / static_cast<double>(std::max<std::size_t>(1, n - 1)));
+    cs.t_s.push_back(tr.t_s[k]);
     cs.torque_Nm.push_back(std::abs(hi) >= std::abs(lo) ? hi : lo);
     cs.omega_rad_s.push_back(tr.omega_rad_s[k](cs.leg));
     for (int i = 0; i < kLegs; ++i)

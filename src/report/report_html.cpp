@@ -382,9 +382,9 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
   h += "</ul>";
   if (c.sized && c.cycle_ok)
     h += "<div class=\"big\">Motor: " +
-         (best.duty.fits ? esc(best.duty.name) + fmt::format(" <span class=\"note\">(on the default duty cycle: the motion raises the torque {:.1f} % over the worst holding torque; {:.3g} N m peak and {:.3g} N m RMS at the motor, {:.0f} % of its peak envelope)</span>",
+         (best.duty.fits ? esc(best.duty.name) + " <span class=\"note\">(on the " + esc(c.cycle_name) + fmt::format(": the motion raises the torque {:.1f} % over the worst holding torque; {:.3g} N m peak and {:.3g} N m RMS at the motor, {:.0f} % of its peak envelope)</span>",
                                                            best.duty.raise_over_holding_percent, best.duty.required_motor_peak_Nm, best.duty.required_motor_rms_Nm, 100 * best.duty.peak_use)
-                         : "no catalogue motor fits the duty cycle &mdash; " + esc(best.duty.note)) +
+                         : "no catalogue motor fits the " + esc(c.cycle_name) + " &mdash; " + esc(best.duty.note)) +
          "</div>";
   else if (c.sized)
     h += "<div class=\"big\">Motor: " +
@@ -433,10 +433,10 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     }
     h += "</table>\n";
     if (c.cycle_ok) {
-      h += fmt::format("<h3>On the default duty cycle (the recommendation)</h3><p class=\"note\">Each coordinate in turn to its workspace limits and back at the required crank speed or acceleration ({:.4g} s at {:.4g} Hz). "
+      h += fmt::format("<h3>On the {} (the recommendation)</h3><p class=\"note\">{} ({:.4g} s at {:.4g} Hz). "
                        "Torque: gravity, compensation, and the inertia of platform, payload, rods, cranks, counterweights and each candidate's rotor. A motor fits when every point of the cycle and the worst holding torque, "
                        "times the safety factor, lie inside its peak torque-speed envelope and the RMS inside its continuous envelope. The table above (Eq. 8) is kept for comparison.</p>",
-                       c.cycle_duration_s, c.cycle_rate_Hz);
+                       esc(c.cycle_name), esc(cycleDescription(c)), c.cycle_duration_s, c.cycle_rate_Hz);
       h += "<table><tr><th>strategy</th><th>cycle peak at crank [N m]</th><th>raised over holding</th><th>needed peak / RMS at motor [N m]</th><th>envelope used: peak / continuous</th><th>motor</th></tr>\n";
       for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
         const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];

@@ -172,9 +172,10 @@ std::string compareJson(const ReportInputs& in) {
       j["recommended_motor"] = b.duty.fits ? OJson(b.duty.name) : OJson(nullptr);
     else
       j["recommended_motor"] = b.motor.fits ? OJson(b.motor.name) : OJson(nullptr);
-    j["recommended_on"] = c.cycle_ok ? "default duty cycle" : "holding torque plus the Eq. 8 crank-inertia estimate";
+    j["recommended_on"] = c.cycle_ok ? c.cycle_name : "holding torque plus the Eq. 8 crank-inertia estimate";
     j["duty_cycle"] = {{"evaluated", c.cycle_ok},
-                       {"motion", "default duty cycle"},
+                       {"motion", c.cycle_name},
+                       {"cycles", c.cycle_segments},
                        {"duration_s", c.cycle_duration_s},
                        {"rate_Hz", c.cycle_rate_Hz},
                        {"steps", c.cycle_steps},
@@ -207,7 +208,7 @@ std::string compareMarkdown(const ReportInputs& in) {
   s += "Parts:\n\n";
   for (const auto& p : best.parts) s += "- " + p + "\n";
   if (c.sized && c.cycle_ok)
-    s += "\nMotor, on the default duty cycle: " +
+    s += "\nMotor, on the " + c.cycle_name + ": " +
          (best.duty.fits ? fmt::format("**{}** (the motion raises the torque {:.1f} % over the worst holding torque; it uses {:.0f} % of its peak and {:.0f} % of its continuous envelope)",
                                        best.duty.name, best.duty.raise_over_holding_percent, 100 * best.duty.peak_use, 100 * best.duty.rms_use)
                          : "none fits: " + best.duty.note) + "\n";
@@ -253,11 +254,10 @@ std::string compareMarkdown(const ReportInputs& in) {
                        r.motor.required_rms_Nm, r.motor.required_speed_rpm, r.motor.fits ? r.motor.name : "none fits");
     }
     if (c.cycle_ok) {
-      s += fmt::format("\n### On the default duty cycle (the recommendation)\n\nEach coordinate in turn to its workspace limits and back at the required crank speed "
-                       "or acceleration ({:.4g} s, {} steps at {:.4g} Hz; docs/dynamics.md). Torque along it: gravity, compensation, and the inertia of platform, payload, "
+      s += fmt::format("\n### On the {} (the recommendation)\n\n{} ({:.4g} s, {} steps at {:.4g} Hz; docs/dynamics.md). Torque along it: gravity, compensation, and the inertia of platform, payload, "
                        "rods, cranks, counterweights and each candidate's rotor. A motor fits when every point of the cycle and the worst holding torque, times the "
                        "safety factor, lie inside its peak torque-speed envelope, and the RMS inside its continuous envelope.\n\n",
-                       c.cycle_duration_s, c.cycle_steps, c.cycle_rate_Hz);
+                       c.cycle_name, cycleDescription(c), c.cycle_duration_s, c.cycle_steps, c.cycle_rate_Hz);
       s += "| strategy | cycle peak at crank [N m] | raised over holding [%] | needed at motor: peak / RMS [N m] | peak / continuous envelope used | motor |\n|---|---|---|---|---|---|\n";
       for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
         const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];

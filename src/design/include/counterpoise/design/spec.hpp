@@ -45,6 +45,7 @@ struct PayloadSpec {
   std::string name;
   double mass_kg = 0;
   Eigen::Vector3d com_P = Eigen::Vector3d::Zero();  // in the platform frame P
+  std::optional<Eigen::Matrix3d> inertia_kgm2;      // about its own centre of mass, frame P; empty = point mass
 };
 
 struct PlatformSpec {
@@ -240,6 +241,27 @@ struct CompensationSpec {
   CompensationValues values;              // empty when nothing is installed
 };
 
+// A named duty cycle (motors.duty_cycles): a sum of sinusoids per pose coordinate, or a chain of
+// cubic point-to-point moves. Coordinates are offsets from home as for `torque --pose`, SI here.
+struct SinusoidSpec {
+  int coordinate = 0;        // 0..5: x, y, z, roll, pitch, yaw
+  double amplitude = 0;      // m or rad
+  double frequency_Hz = 0;
+  double phase_rad = 0;      // q += amplitude sin(2 pi f t + phase)
+};
+struct MoveSpec {
+  std::array<double, 6> to{};  // target offset (m, rad); coordinates not given are 0 (home)
+  double duration_s = 0;       // of the move
+  double dwell_s = 0;          // held at the target afterwards
+};
+struct DutyCycleSpec {
+  std::string name;
+  std::string path;                    // JSON path, for messages
+  double duration_s = 0;               // sinusoids: the cycle's length; moves: their sum
+  std::vector<SinusoidSpec> sinusoids;  // either these
+  std::vector<MoveSpec> moves;          // or these (from home, through each target in turn)
+};
+
 // Motor sizing (design file section "motors").
 struct MotorsSpec {
   double safety_factor = 1.5;
@@ -248,6 +270,7 @@ struct MotorsSpec {
   double crank_speed_rad_s = 0;   // required crank speed
   double crank_acceleration_rad_s2 = 0;
   std::vector<std::string> candidates;  // catalogue ids to choose from; empty = the whole catalogue
+  std::vector<DutyCycleSpec> duty_cycles;  // named motions to size on; empty = the default cycle
 };
 
 // A point of a torque-speed envelope, at the output shaft.

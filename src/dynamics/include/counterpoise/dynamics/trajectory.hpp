@@ -2,6 +2,7 @@
 // Motions for the dynamics: a trajectory file interpolated by natural cubic splines, or the
 // default duty cycle built from the design's workspace and required crank speed and acceleration.
 #include <array>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -82,5 +83,34 @@ class DefaultDutyCycle : public Motion {
   double total_ = 0;
   std::vector<std::string> notes_;
 };
+
+// A duty cycle the design names (motors.duty_cycles):
+//  - sinusoids: q_k(t) = sum of A sin(2 pi f t + phi) over the terms on coordinate k, for
+//    t in [0, duration]; derivatives in closed form;
+//  - moves: from home through each target in turn, each move a cubic with zero end velocities,
+//    q = q0 + (q1 - q0)(3 s^2 - 2 s^3), s = t / T (position and velocity continuous, the
+//    acceleration steps at the ends of a move), then held for its dwell.
+class NamedDutyCycle : public Motion {
+ public:
+  explicit NamedDutyCycle(const DutyCycleSpec& spec);
+  double duration_s() const override { return spec_.duration_s; }
+  MotionState at(double t_s) const override;
+  std::string name() const override { return spec_.name; }
+
+ private:
+  DutyCycleSpec spec_;
+  std::vector<double> move_start_s_;  // start of each move
+};
+
+// The motion a command sizes or drives on: `name` picks one of the design's duty cycles, or
+// "default" (or empty, when the design names none) the default cycle. Notes (limits pulled in)
+// go to `notes`. Throws InputError naming /motors/duty_cycles for an unknown name, listing the
+// known ones.
+std::unique_ptr<Motion> makeDutyCycle(const Platform& platform, const DesignSpec& spec, const std::string& name,
+                                      std::vector<std::string>& notes);
+
+// The cycles `compare` and `report` size on: every named cycle, or the default one when the
+// design names none.
+std::vector<std::string> sizingDutyCycleNames(const DesignSpec& spec);
 
 }  // namespace counterpoise

@@ -77,6 +77,9 @@ struct Comparison {
   // speed and acceleration).
   bool cycle_ok = false;
   std::string cycle_message;
+  std::string cycle_name = "default duty cycle";  // or "duty cycle NAME" / "duty cycles A, B" (motors.duty_cycles)
+  bool cycle_is_default = true;
+  std::vector<std::string> cycle_segments;  // the cycles sized on, in order ("default" for the default one)
   double cycle_duration_s = 0, cycle_rate_Hz = 0;
   long long cycle_steps = 0;
   std::vector<std::string> cycle_notes;
@@ -111,6 +114,8 @@ Comparison compareStrategies(const Platform& platform, const DesignSpec& spec, c
 // The motor a table shows for a run: on the duty cycle when the comparison has one, else on the
 // holding torque plus the Eq. 8 estimate; "solver failed: not sized" for an unusable run.
 std::string motorLabel(const Comparison& c, const StrategyRun& r);
+// What the cycle sized on is, in one sentence (the report's duty-cycle section).
+std::string cycleDescription(const Comparison& c);
 // One sentence on how much of the workspace box is reachable and the task-workspace result.
 std::string reachabilitySentence(const Comparison& c);
 // The built-in catalogue (designs/motors.json compiled in).

@@ -13,28 +13,36 @@
 
 namespace counterpoise {
 
-// The cycle's kinematics and its strategy-independent torques, computed once per compare.
+// The cycles' kinematics and their strategy-independent torques, computed once per compare: the
+// design's named duty cycles one after another (each its own segment), or the default cycle.
 struct DutyCycleTrace {
   bool ok = false;
   std::string message;  // why there is no cycle (no required speed or acceleration, unreachable)
-  std::string name;     // "default duty cycle"
-  double duration_s = 0, rate_Hz = 0;
+  std::string name;     // "default duty cycle", or "duty cycle wave", "duty cycles wave, step"
+  double duration_s = 0, rate_Hz = 0;  // duration: the segments' sum
+  std::vector<std::string> segment_names;
+  std::vector<std::size_t> segment_start;  // first step of each segment; one past the last = states.size()
+  std::vector<double> t_s;                 // per step, from the start of the first segment
   std::vector<MotionState> states;
   std::vector<Vec6> omega_rad_s, alpha_rad_s2;
   std::vector<std::vector<Vec6>> base_Nm;  // [load][step]: gravity + inertia, no compensation
   std::vector<std::string> notes;          // what the dynamics assume or leave out
+  std::size_t segments() const { return segment_start.size(); }
+  std::size_t segmentEnd(std::size_t s) const { return s + 1 < segment_start.size() ? segment_start[s + 1] : states.size(); }
 };
 
-DutyCycleTrace traceDefaultDutyCycle(const Platform& platform, const DesignSpec& spec, double rate_Hz = 1000);
+// Traces the cycles `sizingDutyCycleNames` gives (trajectory.hpp).
+DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec, double rate_Hz = 1000);
 
 // One strategy's torque along the cycle at the crank (no rotor inertia yet).
 struct DutyCycleDemand {
   bool ok = false;
   std::vector<Vec6> tau_min_Nm, tau_max_Nm;  // per step: the extremes over the payload cases
-  // Per load case and leg: sums of tau^2, tau alpha and alpha^2 over the steps, so the RMS with
-  // any rotor inertia J is sqrt((Stt + 2 J Sta + J^2 Saa) / N).
+  // Per segment and load case ([segment * loads + load]) and leg: sums of tau^2, tau alpha and
+  // alpha^2 over the segment's steps, so the RMS with any rotor inertia J is
+  // sqrt((Stt + 2 J Sta + J^2 Saa) / N). Each cycle is sized on its own RMS.
   std::vector<Vec6> Stt, Sta, Saa;
-  Vec6 rms_speed_rad_s = Vec6::Zero();
+  std::vector<Vec6> rms_speed_rad_s;  // per segment
   double peak_Nm = 0, peak_speed_rad_s = 0;  // at the crank, no rotor inertia
 };
 
