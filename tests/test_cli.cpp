@@ -216,5 +216,28 @@ TEST(CliVersion, VersionGivesTheProjectVersionAndTheGitRevision) {
   EXPECT_NE(all.out.find("--trajectory"), std::string::npos);  // every subcommand's options (the man page's source)
 }
 
+// The design's warnings reach stderr, the command still runs (exit 0), and the rod-force check
+// catches metres typed into an mm file: joints 0.098 mm from the axis and a payload 50 mm off
+// centre give rod forces near 190 times the weight (the force balance by hand: the payload's
+// moment, 0.5 kg g 50 mm, held by rods 0.1 mm apart).
+TEST(Cli, DesignWarningsGoToStderrAndTheRodForceCheckCatchesAUnitSlip) {
+  EXPECT_EQ(run({"torque", repoPath("designs/seed-6rss.json")}).err.find("warning"), std::string::npos);
+  json j = json::parse(readTextFile(repoPath("designs/seed-6rss.json")));
+  j["platform"]["joints"]["parametric"]["radius"] = 0.098;
+  j["platform"]["payloads"] = json::array({{{"name", "offset"}, {"mass_kg", 0.5}, {"com", {50, 0, 0}}}});
+  j["workspace"]["singularity_margin"] = {{"max_condition_number", 1e12}};
+  const std::string path = writeTemp("unit_slip.json", j.dump());
+  const CliRun r = run({"torque", path});
+  EXPECT_EQ(r.code, 0) << r.err;
+  EXPECT_NE(r.err.find("warning: " + path + ": the platform joints' distance from the platform axis is 0.098 mm, below 1 mm"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("warning: " + path + ": at home, rod "), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("more than 100 times the weight of the moving parts"), std::string::npos) << r.err;
+  // The same payload on the real 98 mm joint circle: no rod-force warning.
+  j["platform"]["joints"]["parametric"]["radius"] = 98;
+  const CliRun ok = run({"torque", writeTemp("no_slip.json", j.dump())});
+  EXPECT_EQ(ok.code, 0) << ok.err;
+  EXPECT_EQ(ok.err.find("warning"), std::string::npos) << ok.err;
+}
+
 }  // namespace
 }  // namespace counterpoise

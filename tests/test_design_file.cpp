@@ -211,5 +211,64 @@ TEST(ClosestMatch, SuggestsOnlyCloseWords) {
   EXPECT_EQ(closestMatch("zzzzzzzz", {"length", "mass_kg"}), "");
 }
 
+// Issue 15: a file without a units block is read in m and rad, and says so; a range error states
+// the value it got and the units it assumed; implausible sizes and masses are warned about.
+TEST(DesignFile, MissingUnitsRangeValuesAndPlausibilityAreStated) {
+  EXPECT_TRUE(loadDesignFile(test::repoPath("designs/seed-6rss.json")).warnings.empty());
+  EXPECT_TRUE(loadDesignFile(test::repoPath("designs/motion-sim-rotary.json")).warnings.empty());
+  EXPECT_TRUE(loadDesignFile(test::repoPath("designs/camera-positioner.json")).warnings.empty());
+  // The SI copy of the seed has a units block in m and rad: no warning.
+  EXPECT_TRUE(loadDesignFile(test::repoPath("tests/data/seed-6rss-si.json")).warnings.empty());
+
+  json j = seedJson();
+  j.erase("units");
+  // In rad, the seed's 31.36 deg half-angle is out of range: the message gives the value and says why.
+  const InputError e = expectError(j.dump());
+  EXPECT_EQ(e.json_path(), "/base/parametric/pair_half_angle");
+  EXPECT_NE(std::string(e.what()).find("strictly between 0 and 90 deg, got 31.36 (the file has no \"units\" block, so lengths are read in m and angles in rad)"),
+            std::string::npos)
+      << e.what();
+  // With a units block the message names them.
+  json k = seedJson();
+  k["base"]["parametric"]["pair_half_angle"] = 95;
+  const InputError e2 = expectError(k.dump());
+  EXPECT_NE(std::string(e2.what()).find(", got 95 (the file's units: lengths in mm, angles in deg)"), std::string::npos) << e2.what();
+  // An error that already states its value does not state it twice, and key errors get no units note.
+  k = seedJson();
+  k["crank"]["length"] = -3;
+  const std::string m3 = expectError(k.dump()).what();
+  EXPECT_EQ(m3.find("got"), m3.rfind("got")) << m3;
+  k = seedJson();
+  k["crank"]["lenght"] = 3;
+  EXPECT_EQ(std::string(expectError(k.dump()).what()).find("units"), std::string::npos);
+
+  // Parsed without a units block, a design written in m and rad warns once, first.
+  json si = json::parse(readTextFile(test::repoPath("tests/data/seed-6rss-si.json")));
+  si.erase("units");
+  const DesignSpec d = parseDesignText(si.dump(), "si.json");
+  ASSERT_EQ(d.warnings.size(), 1u);
+  EXPECT_EQ(d.warnings[0].rfind("the file has no \"units\" block: lengths are read in m and angles in rad", 0), 0u) << d.warnings[0];
+
+  // Metres typed into an mm file: a 0.075 mm pivot radius. A 2 t payload. An 80 m rod.
+  json m = seedJson();
+  m["base"]["parametric"]["pivot_radius"] = 0.075;
+  m["platform"]["payloads"][0]["mass_kg"] = 2000;
+  const DesignSpec w = parseDesignText(m.dump(), "m.json");
+  ASSERT_EQ(w.warnings.size(), 2u);
+  EXPECT_NE(w.warnings[0].find("the base pivots' distance from the base axis is 0.075 mm, below 1 mm"), std::string::npos) << w.warnings[0];
+  EXPECT_NE(w.warnings[1].find("payload unloaded is 2000 kg, above 1 t"), std::string::npos) << w.warnings[1];
+  json big = json::parse(readTextFile(test::repoPath("tests/data/seed-6rss-si.json")));
+  big["crank"]["length"] = 20;
+  big["crank"]["com_distance"] = 10;
+  big["crank"]["inertia_about_axis_kgm2"] = 10;
+  try {
+    const DesignSpec b = parseDesignText(big.dump(), "big.json");
+    ASSERT_FALSE(b.warnings.empty());
+    EXPECT_NE(b.warnings[0].find("crank.length is 20 m, above 10 m"), std::string::npos) << b.warnings[0];
+  } catch (const InputError& x) {
+    ADD_FAILURE() << x.what();
+  }
+}
+
 }  // namespace
 }  // namespace counterpoise

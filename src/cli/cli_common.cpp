@@ -73,3 +73,32 @@ int findPayloadCase(const Platform& platform, const std::string& name, std::ostr
 }
 
 }  // namespace counterpoise
+
+namespace counterpoise {
+
+void printDesignWarnings(const DesignSpec& spec, const Platform& platform, std::ostream& err) {
+  for (const std::string& w : spec.warnings) err << "warning: " << spec.source_file << ": " << w << "\n";
+  // Rod forces at home against the weight they carry: metres typed into an mm file shrink the
+  // joint circles and give rod forces far above the weight (docs/design-format.md section 10).
+  const Pose home = platform.home;
+  PoseData d;
+  if (!inverseKinematics(platform, home, d).ok()) return;  // the home check reports it
+  const double g = spec.gravity_B.norm();
+  for (int l = 0; l < static_cast<int>(platform.loads.size()); ++l) {
+    const LoadCase& lc = platform.loads[static_cast<std::size_t>(l)];
+    const double weight_N = g * (lc.platform_payload_mass_kg + kLegs * (platform.rod_mass_kg + platform.crank_mass_kg));
+    if (!(weight_N > 0)) continue;
+    Vec6 tau, rod;
+    exactTorquesFromWrench(platform, d, gravityWrench(platform, d, home, l), tau, &rod);
+    int leg = 0;
+    const double f = rod.cwiseAbs().maxCoeff(&leg);
+    if (f > 100 * weight_N) {
+      err << fmt::format("warning: {}: at home, rod {} carries {:.4g} N with payload \"{}\", more than 100 times the weight of the moving parts "
+                         "({:.4g} N): check the lengths and their unit (\"units\": {{\"length\": \"{}\"}})\n",
+                         spec.source_file, leg + 1, f, lc.name, weight_N, spec.units.length_name);
+      return;
+    }
+  }
+}
+
+}  // namespace counterpoise

@@ -25,6 +25,10 @@ int resolveSampling(const WorkspaceSpec& ws, const std::optional<int>& samples, 
 // cases the design has (the command then exits 2).
 int findPayloadCase(const Platform& platform, const std::string& name, std::ostream& err);
 
+// The design's warnings (spec.warnings: no units block, implausible lengths or masses) and a rod
+// force at home above 100 times the weight of the moving parts, as "warning: FILE: ..." lines.
+void printDesignWarnings(const DesignSpec& spec, const Platform& platform, std::ostream& err);
+
 constexpr long long kMinReachableSamples = 500;
 constexpr double kMinReachableFraction = 0.05;
 bool tooLittleReachable(const std::string& design_path, long long reachable, long long drawn, bool strict, std::ostream& err);

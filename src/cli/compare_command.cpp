@@ -30,6 +30,7 @@ int prepare(const CompareOptions& o, Prepared& p, std::ostream& err) {
   p.spec = loadDesignFile(o.design_path);
   if (!p.spec.workspace) throw InputError(o.design_path, "/workspace", "missing required key \"workspace\" (strategies are compared over it)");
   p.platform = buildPlatform(p.spec);
+  printDesignWarnings(p.spec, p.platform, err);
   p.catalogue = o.catalogue ? parseMotorCatalogue(readTextFile(*o.catalogue), *o.catalogue) : builtinMotorCatalogue();
   if (p.spec.motors)
     for (const std::string& id : p.spec.motors->candidates) {

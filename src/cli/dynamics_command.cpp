@@ -43,6 +43,7 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
   const std::string text = readTextFile(o.design_path);
   const DesignSpec spec = parseDesignText(text, o.design_path);
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
 
   // Compensation: --strategy (optimised here with the design's workspace settings), or the
   // design's installed compensation, or none.

@@ -28,6 +28,7 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
   const DesignSpec spec = parseDesignText(text, o.design_path);
   if (!spec.workspace) throw InputError(o.design_path, "/workspace", "missing required key \"workspace\" (the optimiser minimises over it)");
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
   const CompensationModel model(platform, spec, strategy);  // checks the compensation section first
   const WorkspaceSpec& ws = *spec.workspace;
   SampleOptions so;

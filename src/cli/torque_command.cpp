@@ -116,6 +116,7 @@ int runTorque(const TorqueOptions& o, std::ostream& out, std::ostream& err) {
 
   const DesignSpec spec = loadDesignFile(o.design_path);
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
   double p[6] = {0, 0, 0, 0, 0, 0};
   if (o.pose && !parsePoseOffset(*o.pose, p)) {
     err << "error: --pose: expected six comma-separated numbers x,y,z,roll,pitch,yaw in the design's units ("

@@ -36,6 +36,7 @@ void loadInstalled(const Platform& p, const DesignSpec& spec, Installed& out) {
 int runExportMjcf(const ExportMjcfOptions& o, std::ostream& out, std::ostream& err) {
   const DesignSpec spec = loadDesignFile(o.design_path);
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
   double p[6] = {0, 0, 0, 0, 0, 0};
   if (o.pose && !parsePoseOffset(*o.pose, p)) {
     err << "error: --pose: expected six comma-separated numbers x,y,z,roll,pitch,yaw in the design's units\n";
@@ -74,6 +75,7 @@ int runVerifyMotion(const VerifyOptions& o, std::ostream& out, std::ostream& err
   }
   const DesignSpec spec = loadDesignFile(o.design_path);
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
   Installed ins;
   loadInstalled(platform, spec, ins);
   int load = 0;
@@ -140,6 +142,7 @@ int runVerify(const VerifyOptions& o, std::ostream& out, std::ostream& err) {
   const DesignSpec spec = loadDesignFile(o.design_path);
   if (!spec.workspace) throw InputError(o.design_path, "/workspace", "missing required key \"workspace\" (verify draws its poses from it)");
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
   Installed ins;
   loadInstalled(platform, spec, ins);
   // Poses: home, N from the workspace (seeded), and the worst ones under the installed compensation.

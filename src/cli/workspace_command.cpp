@@ -84,6 +84,7 @@ int runWorkspace(const WorkspaceOptions& o, std::ostream& out, std::ostream& err
   const DesignSpec spec = loadDesignFile(o.design_path);
   if (!spec.workspace) throw InputError(o.design_path, "/workspace", "missing required key \"workspace\" (this command samples it)");
   const Platform platform = buildPlatform(spec);
+  printDesignWarnings(spec, platform, err);
   const WorkspaceSpec& ws = *spec.workspace;
   SampleOptions so;
   if (const int rc = resolveSampling(ws, o.samples, o.seed, o.threads, err, so); rc != kExitOk) return rc;

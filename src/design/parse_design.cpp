@@ -1,5 +1,6 @@
 // Design file format v1 (docs/design-format.md). Converts to SI at the edge.
 #include <Eigen/Eigenvalues>
+#include <fmt/format.h>
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cctype>
@@ -531,8 +532,71 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u) {
 
 }  // namespace
 
+namespace {
+
+DesignSpec parseDesignDom(const detail::Json& j, const std::string& file_label);
+
+// Plausibility warnings (docs/design-format.md section 10): values a typo in units produces.
+void addPlausibilityWarnings(DesignSpec& d) {
+  const std::string unit = d.units.length_name;
+  auto length = [&](const std::string& what, double v_m) {
+    if (v_m > 0 && v_m < 1e-3)
+      d.warnings.push_back(fmt::format("{} is {:.4g} mm, below 1 mm: is the length unit right (\"units\": {{\"length\": \"{}\"}})?", what, 1e3 * v_m, unit));
+    if (v_m > 10) d.warnings.push_back(fmt::format("{} is {:.4g} m, above 10 m: is the length unit right (\"units\": {{\"length\": \"{}\"}})?", what, v_m, unit));
+  };
+  auto mass = [&](const std::string& what, double kg) {
+    if (kg > 1000) d.warnings.push_back(fmt::format("{} is {:.4g} kg, above 1 t", what, kg));
+  };
+  length("crank.length", d.crank.length_m);
+  for (int i = 0; i < kLegs; ++i) {
+    if (i == 0 || d.rod.length_m[static_cast<std::size_t>(i)] != d.rod.length_m[0])
+      length(i == 0 ? std::string("rod.length") : fmt::format("rod.length[{}]", i), d.rod.length_m[static_cast<std::size_t>(i)]);
+  }
+  double base_r = 0, plat_r = 0;
+  for (int i = 0; i < kLegs; ++i) {
+    base_r = std::max(base_r, Eigen::Vector2d(d.base[static_cast<std::size_t>(i)].p_BO_B.x(), d.base[static_cast<std::size_t>(i)].p_BO_B.y()).norm());
+    plat_r = std::max(plat_r, Eigen::Vector2d(d.platform.p_PS_P[static_cast<std::size_t>(i)].x(), d.platform.p_PS_P[static_cast<std::size_t>(i)].y()).norm());
+  }
+  length("the base pivots' distance from the base axis", base_r);
+  length("the platform joints' distance from the platform axis", plat_r);
+  length("the home height", std::abs(d.home.p_BP_B.z()));
+  mass("platform.mass_kg", d.platform.mass_kg);
+  mass("crank.mass_kg", d.crank.mass_kg);
+  mass("rod.mass_kg", d.rod.mass_kg);
+  for (const PayloadSpec& p : d.platform.payloads) mass("payload " + p.name, p.mass_kg);
+}
+
+}  // namespace
+
 DesignSpec parseDesignText(const std::string& text, const std::string& file_label) {
   const detail::Json j = detail::parseJsonWithPaths(text, file_label);
+  try {
+    DesignSpec d = parseDesignDom(j, file_label);
+    if (!(j.is_object() && j.contains("units")))
+      d.warnings.insert(d.warnings.begin(), "the file has no \"units\" block: lengths are read in m and angles in rad (add \"units\": {\"length\": \"mm\", \"angle\": \"deg\"} if it is written in mm and degrees)");
+    addPlausibilityWarnings(d);
+    return d;
+  } catch (const InputError& e) {
+    // A range error at a number: state the value it got and the units it assumed (issue 15).
+    const detail::Json* v = nullptr;
+    try {
+      v = &j.at(detail::Json::json_pointer(e.json_path()));
+    } catch (const std::exception&) {
+    }
+    std::string m = e.expected();
+    if (!v || !(v->is_number() || (v->is_array() && !v->empty() && (*v)[0].is_number())) || m.rfind("expected", 0) != 0) throw;
+    if (m.find(", got ") == std::string::npos && m.find("got ") != 0) m += ", got " + detail::describe(*v);
+    if (j.is_object() && j.contains("units") && j["units"].is_object())
+      m += fmt::format(" (the file's units: lengths in {}, angles in {})", j["units"].value("length", std::string("m")), j["units"].value("angle", std::string("rad")));
+    else
+      m += " (the file has no \"units\" block, so lengths are read in m and angles in rad)";
+    throw InputError(e.file(), e.json_path(), m);
+  }
+}
+
+namespace {
+
+DesignSpec parseDesignDom(const detail::Json& j, const std::string& file_label) {
   const Cursor root(j, "", file_label);
   root.requireObject();
   root.allowOnlyKeys({"$schema", "format", "name", "description", "sources", "units", "gravity_mps2", "base", "crank", "rod",
@@ -597,6 +661,8 @@ DesignSpec parseDesignText(const std::string& text, const std::string& file_labe
   }
   return d;
 }
+
+}  // namespace
 
 const MotorRating* MotorEntry::rating(std::optional<double> voltage_V) const {
   const double v = voltage_V.value_or(default_voltage_V);

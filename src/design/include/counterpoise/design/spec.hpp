@@ -328,6 +328,9 @@ struct DesignSpec {
   std::optional<WorkspaceSpec> workspace;
   std::optional<CompensationSpec> compensation;
   std::optional<MotorsSpec> motors;
+  // Not errors: what a reader should check (no units block, implausible sizes); the CLI prints
+  // them as "warning: FILE: ..." (docs/design-format.md section 10).
+  std::vector<std::string> warnings;
 };
 
 // One measured state of a platform (e.g. read off CAD), as in the seed's tables.
