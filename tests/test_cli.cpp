@@ -239,5 +239,17 @@ TEST(Cli, DesignWarningsGoToStderrAndTheRodForceCheckCatchesAUnitSlip) {
   EXPECT_EQ(ok.err.find("warning"), std::string::npos) << ok.err;
 }
 
+// A supply voltage at which no candidate is rated stops compare before any work (exit 2).
+TEST(Cli, ASupplyVoltageNoCandidateHasExitsTwoListingTheRatedVoltages) {
+  json j = json::parse(readTextFile(repoPath("designs/seed-6rss.json")));
+  j["motors"]["voltage_V"] = 7.4;
+  j["motors"]["candidates"] = {"towerpro-sg90", "towerpro-mg996r"};
+  const CliRun r = run({"compare", writeTemp("volt.json", j.dump()), "--quiet"});
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.err.find("at /motors/voltage_V: expected a supply voltage at which a candidate motor is rated, got 7.4 V (the candidates are rated at 4.8, 6 V)"),
+            std::string::npos)
+      << r.err;
+}
+
 }  // namespace
 }  // namespace counterpoise

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "counterpoise/report/compare.hpp"
 #include "counterpoise/report/duty_cycle.hpp"
 #include "test_support.hpp"
 
@@ -155,6 +156,51 @@ TEST(DutyCycle, NamedCyclesAreSegmentsEachSizedOnItsOwnRms) {
   const double scale = ms.safety_factor / (ms.gear_ratio * ms.gear_efficiency);
   EXPECT_NEAR(c.required_motor_rms_Nm, scale * rms, 1e-12 * scale * rms);
   EXPECT_GT(std::abs(rms - rms_joined), 1e-4 * rms);  // the joined RMS would be another number
+}
+
+// motors.voltage_V (issue 15, item 8): each motor is sized on its rating at the supply voltage,
+// and motors without one are not candidates; both sizing rules say which voltage they used.
+TEST(DutyCycle, TheSupplyVoltagePicksEachMotorsRating) {
+  const Seed s;
+  ASSERT_TRUE(s.trace.ok) << s.trace.message;
+  MotorEntry two = flatMotor("two-volt", 1e-3, 1e-3, 1e3);  // too weak at 4.8 V
+  two.ratings[0].voltage_V = 4.8;
+  two.default_voltage_V = 4.8;
+  MotorRating strong = flatMotor("x", 100, 100, 1e3).ratings[0];
+  strong.voltage_V = 6.0;
+  two.ratings.push_back(strong);
+  MotorEntry only12 = flatMotor("twelve", 100, 100, 1e3);  // rated at 12 V only
+  const std::vector<MotorEntry> cat{two, only12};
+  MotorsSpec ms = *s.spec.motors;
+  // Default ratings: the 4.8 V one is too weak, the 12 V motor fits.
+  DutyCycleChoice c = chooseMotorOnCycle(ms, cat, s.trace, s.demand, 0.0);
+  ASSERT_TRUE(c.fits);
+  EXPECT_EQ(c.id, "twelve");
+  EXPECT_EQ(c.voltage_V, 12.0);
+  ms.voltage_V = 6.0;
+  c = chooseMotorOnCycle(ms, cat, s.trace, s.demand, 0.0);
+  ASSERT_TRUE(c.fits);
+  EXPECT_EQ(c.id, "two-volt");
+  EXPECT_EQ(c.voltage_V, 6.0);
+  ms.voltage_V = 4.8;
+  c = chooseMotorOnCycle(ms, cat, s.trace, s.demand, 0.0);
+  EXPECT_FALSE(c.fits);
+  EXPECT_EQ(c.id, "two-volt");
+  ms.voltage_V = 24.0;
+  c = chooseMotorOnCycle(ms, cat, s.trace, s.demand, 0.0);
+  EXPECT_FALSE(c.fits);
+  EXPECT_EQ(c.note, "no candidate motor is rated at 24 V");
+  // The holding-torque rule alike.
+  ms.voltage_V = 6.0;
+  MotorChoice h = chooseMotor(ms, cat, 0.01, 0.005, 0.0);
+  ASSERT_TRUE(h.fits);
+  EXPECT_EQ(h.id, "two-volt");
+  EXPECT_EQ(h.voltage_V, 6.0);
+  ms.voltage_V.reset();
+  h = chooseMotor(ms, cat, 0.01, 0.005, 0.0);
+  EXPECT_EQ(h.id, "twelve");
+  EXPECT_EQ(motorWithVoltage("MG996R", 6.0), "MG996R (6 V)");
+  EXPECT_EQ(motorWithVoltage("MG996R", 4.8), "MG996R (4.8 V)");
 }
 
 }  // namespace

@@ -2,6 +2,11 @@
 // samples, the model comparison and motor sizing; the report writes them as files.
 #include "compare_command.hpp"
 
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <set>
+
 #include "counterpoise/cli/cli.hpp"
 #include "counterpoise/design/parse.hpp"
 #include "counterpoise/report/report.hpp"
@@ -44,6 +49,23 @@ int prepare(const CompareOptions& o, Prepared& p, std::ostream& err) {
                          "unknown motor id \"" + id + "\" (not in the catalogue)" + (near.empty() ? std::string() : "; did you mean \"" + near + "\"?"));
       }
     }
+  if (p.spec.motors && p.spec.motors->voltage_V) {
+    // A supply voltage at which no candidate is rated sizes nothing: say which voltages there are.
+    const MotorsSpec& ms = *p.spec.motors;
+    std::set<double> volts;
+    bool any = false;
+    for (const MotorEntry& e : p.catalogue) {
+      if (!ms.candidates.empty() && std::find(ms.candidates.begin(), ms.candidates.end(), e.id) == ms.candidates.end()) continue;
+      any = any || e.rating(ms.voltage_V);
+      for (const MotorRating& r : e.ratings) volts.insert(r.voltage_V);
+    }
+    if (!any) {
+      std::string list;
+      for (double v : volts) list += (list.empty() ? "" : ", ") + fmt::format("{:g}", v);
+      throw InputError(o.design_path, "/motors/voltage_V",
+                       fmt::format("expected a supply voltage at which a candidate motor is rated, got {:g} V (the candidates are rated at {} V)", *ms.voltage_V, list));
+    }
+  }
   const WorkspaceSpec& ws = *p.spec.workspace;
   if (const int rc = resolveSampling(ws, o.samples, o.seed, o.threads, err, p.sampling); rc != kExitOk) return rc;
   Progress progress("sampling", o.quiet);

@@ -586,8 +586,10 @@ DesignSpec parseDesignText(const std::string& text, const std::string& file_labe
     std::string m = e.expected();
     if (!v || !(v->is_number() || (v->is_array() && !v->empty() && (*v)[0].is_number())) || m.rfind("expected", 0) != 0) throw;
     if (m.find(", got ") == std::string::npos && m.find("got ") != 0) m += ", got " + detail::describe(*v);
-    if (j.is_object() && j.contains("units") && j["units"].is_object())
-      m += fmt::format(" (the file's units: lengths in {}, angles in {})", j["units"].value("length", std::string("m")), j["units"].value("angle", std::string("rad")));
+    // The units the reader applied (a bad units block fails before any range check).
+    const Units u = j.is_object() && j.contains("units") ? detail::readUnits(Cursor(j, "", file_label)) : Units{};
+    if (j.is_object() && j.contains("units"))
+      m += fmt::format(" (the file's units: lengths in {}, angles in {})", u.length_name, u.angle_name);
     else
       m += " (the file has no \"units\" block, so lengths are read in m and angles in rad)";
     throw InputError(e.file(), e.json_path(), m);
@@ -636,7 +638,7 @@ DesignSpec parseDesignDom(const detail::Json& j, const std::string& file_label) 
   if (root.has("motors")) {
     const Cursor m = root.at("motors");
     m.allowOnlyKeys({"safety_factor", "gear_ratio", "gear_efficiency", "required_crank_speed",
-                     "required_crank_acceleration", "candidates", "duty_cycles"});
+                     "required_crank_acceleration", "candidates", "duty_cycles", "voltage_V"});
     MotorsSpec ms;
     if (m.has("safety_factor")) {
       ms.safety_factor = m.at("safety_factor").positive();
@@ -656,6 +658,7 @@ DesignSpec parseDesignDom(const detail::Json& j, const std::string& file_label) 
       const std::size_t n = c.arraySize(1, 1000);
       for (std::size_t i = 0; i < n; ++i) ms.candidates.push_back(c.at(i).string());
     }
+    if (m.has("voltage_V")) ms.voltage_V = m.at("voltage_V").positive();
     if (m.has("duty_cycles")) ms.duty_cycles = readDutyCycles(m.at("duty_cycles"), d.units);
     d.motors = ms;
   }

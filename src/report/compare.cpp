@@ -59,15 +59,15 @@ MotorChoice chooseMotor(const MotorsSpec& ms, const std::vector<MotorEntry>& cat
   c.required_speed_rpm = ms.crank_speed_rad_s * ms.gear_ratio * 60.0 / (2 * M_PI);
   std::vector<const MotorEntry*> cands;
   for (const MotorEntry& e : catalogue)
-    if (ms.candidates.empty() || std::find(ms.candidates.begin(), ms.candidates.end(), e.id) != ms.candidates.end())
+    if ((ms.candidates.empty() || std::find(ms.candidates.begin(), ms.candidates.end(), e.id) != ms.candidates.end()) && e.rating(ms.voltage_V))
       cands.push_back(&e);
   // Smallest first: by stall torque, then mass.
-  std::sort(cands.begin(), cands.end(), [](const MotorEntry* a, const MotorEntry* b) {
-    const double sa = a->rating()->stall_torque_Nm, sb = b->rating()->stall_torque_Nm;
+  std::sort(cands.begin(), cands.end(), [&](const MotorEntry* a, const MotorEntry* b) {
+    const double sa = a->rating(ms.voltage_V)->stall_torque_Nm, sb = b->rating(ms.voltage_V)->stall_torque_Nm;
     return sa < sb || (sa == sb && a->mass_kg < b->mass_kg);
   });
   for (const MotorEntry* e : cands) {
-    const MotorRating& r = *e->rating();
+    const MotorRating& r = *e->rating(ms.voltage_V);
     if (r.stall_torque_Nm < c.required_peak_Nm || r.rated_torque_Nm < c.required_rms_Nm) continue;
     // Linear torque-speed line of a DC motor: speed at the peak torque.
     const double speed = r.no_load_speed_rpm * (1.0 - c.required_peak_Nm / r.stall_torque_Nm);
@@ -75,15 +75,16 @@ MotorChoice chooseMotor(const MotorsSpec& ms, const std::vector<MotorEntry>& cat
     c.fits = true;
     c.id = e->id;
     c.name = e->name;
+    c.voltage_V = r.voltage_V;
     c.speed_at_peak_rpm = speed;
     return c;
   }
   char buf[480];
   if (cands.empty()) {
-    c.reason = "the catalogue has no candidate motors";
+    c.reason = ms.voltage_V ? fmt::format("no candidate motor is rated at {:g} V", *ms.voltage_V) : std::string("the catalogue has no candidate motors");
   } else {
     const MotorEntry* big = cands.back();
-    const MotorRating& br = *big->rating();
+    const MotorRating& br = *big->rating(ms.voltage_V);
     const double speed = br.no_load_speed_rpm * std::max(0.0, 1.0 - c.required_peak_Nm / br.stall_torque_Nm);
     std::string why;
     if (br.stall_torque_Nm < c.required_peak_Nm) why = "its stall torque is too low";
@@ -342,11 +343,11 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     for (int k : {0, best})
       for (const MotorEntry& e : catalogue) {
         const DutyCycleChoice& d = cmp.runs[static_cast<std::size_t>(k)].duty;
-        if (!d.evaluated || e.id != d.id || !e.rating()) continue;
+        if (!d.evaluated || e.id != d.id || !e.rating(cmp.motors.voltage_V)) continue;
         bool have = false;
         for (const auto& x : cmp.envelopes) have = have || x.name == e.name;
         if (have) continue;
-        const MotorRating& r = *e.rating();
+        const MotorRating& r = *e.rating(cmp.motors.voltage_V);
         Comparison::Envelope env{e.name, r.peak_envelope, r.continuous_envelope};
         if (env.peak.empty()) env.peak = {{0.0, r.stall_torque_Nm}, {r.no_load_speed_rpm * 2 * M_PI / 60, 0.0}};
         if (env.continuous.empty()) env.continuous = {{0.0, r.rated_torque_Nm}, {r.no_load_speed_rpm * 2 * M_PI / 60, 0.0}};
@@ -357,6 +358,10 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   return cmp;
 }
 
+std::string motorWithVoltage(const std::string& name, double voltage_V) {
+  return voltage_V > 0 ? fmt::format("{} ({:g} V)", name, voltage_V) : name;
+}
+
 std::string cycleDescription(const Comparison& c) {
   if (c.cycle_is_default) return "Each coordinate in turn to its workspace limits and back at the required crank speed or acceleration";
   return "The design's own motions (motors.duty_cycles), one after another; each is held to the continuous envelope by its own RMS";
@@ -365,8 +370,8 @@ std::string cycleDescription(const Comparison& c) {
 std::string motorLabel(const Comparison& c, const StrategyRun& r) {
   if (!c.sized) return "";
   if (!r.result.summary.IsSolutionUsable()) return "solver failed: not sized";
-  if (c.cycle_ok) return r.duty.fits ? r.duty.name : "none fits the " + c.cycle_name;
-  return r.motor.fits ? r.motor.name : "none fits";
+  if (c.cycle_ok) return r.duty.fits ? motorWithVoltage(r.duty.name, r.duty.voltage_V) : "none fits the " + c.cycle_name;
+  return r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits";
 }
 
 std::string reachabilitySentence(const Comparison& c) {

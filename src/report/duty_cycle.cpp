@@ -132,7 +132,7 @@ struct Evaluation {
 
 Evaluation evaluate(const MotorsSpec& ms, const MotorEntry& e, const DutyCycleTrace& tr, const DutyCycleDemand& dd, double holding) {
   Evaluation ev;
-  const MotorRating& r = *e.rating();
+  const MotorRating& r = *e.rating(ms.voltage_V);
   const std::vector<EnvelopePoint> peak = r.peak_envelope.empty() ? lineEnvelope(r.stall_torque_Nm, r.no_load_speed_rpm) : r.peak_envelope;
   const std::vector<EnvelopePoint> cont = r.continuous_envelope.empty() ? lineEnvelope(r.rated_torque_Nm, r.no_load_speed_rpm) : r.continuous_envelope;
   const double through = ms.gear_ratio * ms.gear_efficiency;
@@ -186,14 +186,14 @@ DutyCycleChoice chooseMotorOnCycle(const MotorsSpec& ms, const std::vector<Motor
   c.evaluated = true;
   std::vector<const MotorEntry*> cands;
   for (const MotorEntry& e : catalogue)
-    if ((ms.candidates.empty() || std::find(ms.candidates.begin(), ms.candidates.end(), e.id) != ms.candidates.end()) && e.rating())
+    if ((ms.candidates.empty() || std::find(ms.candidates.begin(), ms.candidates.end(), e.id) != ms.candidates.end()) && e.rating(ms.voltage_V))
       cands.push_back(&e);
-  std::sort(cands.begin(), cands.end(), [](const MotorEntry* a, const MotorEntry* b) {
-    const double sa = a->rating()->stall_torque_Nm, sb = b->rating()->stall_torque_Nm;
+  std::sort(cands.begin(), cands.end(), [&](const MotorEntry* a, const MotorEntry* b) {
+    const double sa = a->rating(ms.voltage_V)->stall_torque_Nm, sb = b->rating(ms.voltage_V)->stall_torque_Nm;
     return sa < sb || (sa == sb && a->mass_kg < b->mass_kg);
   });
   if (cands.empty()) {
-    c.note = "the catalogue has no candidate motors";
+    c.note = ms.voltage_V ? fmt::format("no candidate motor is rated at {:g} V", *ms.voltage_V) : std::string("the catalogue has no candidate motors");
     return c;
   }
   const MotorEntry* best = nullptr;
@@ -212,6 +212,7 @@ DutyCycleChoice chooseMotorOnCycle(const MotorsSpec& ms, const std::vector<Motor
   }
   c.id = best->id;
   c.name = best->name;
+  c.voltage_V = best->rating(ms.voltage_V)->voltage_V;
   c.peak_use = best_ev.peak_use;
   c.rms_use = best_ev.rms_use;
   c.required_motor_peak_Nm = best_ev.motor_peak;

@@ -382,13 +382,13 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
   h += "</ul>";
   if (c.sized && c.cycle_ok)
     h += "<div class=\"big\">Motor: " +
-         (best.duty.fits ? esc(best.duty.name) + " <span class=\"note\">(on the " + esc(c.cycle_name) + fmt::format(": the motion raises the torque {:.1f} % over the worst holding torque; {:.3g} N m peak and {:.3g} N m RMS at the motor, {:.0f} % of its peak envelope)</span>",
+         (best.duty.fits ? esc(motorWithVoltage(best.duty.name, best.duty.voltage_V)) + " <span class=\"note\">(on the " + esc(c.cycle_name) + fmt::format(": the motion raises the torque {:.1f} % over the worst holding torque; {:.3g} N m peak and {:.3g} N m RMS at the motor, {:.0f} % of its peak envelope)</span>",
                                                            best.duty.raise_over_holding_percent, best.duty.required_motor_peak_Nm, best.duty.required_motor_rms_Nm, 100 * best.duty.peak_use)
                          : "no catalogue motor fits the " + esc(c.cycle_name) + " &mdash; " + esc(best.duty.note)) +
          "</div>";
   else if (c.sized)
     h += "<div class=\"big\">Motor: " +
-         (best.motor.fits ? esc(best.motor.name) + fmt::format(" <span class=\"note\">(needs {:.3g} N m peak, {:.3g} N m continuous, {:.3g} rpm at the motor)</span>",
+         (best.motor.fits ? esc(motorWithVoltage(best.motor.name, best.motor.voltage_V)) + fmt::format(" <span class=\"note\">(needs {:.3g} N m peak, {:.3g} N m continuous, {:.3g} rpm at the motor)</span>",
                                                               best.motor.required_peak_Nm, best.motor.required_rms_Nm, best.motor.required_speed_rpm)
                           : "no catalogue motor fits &mdash; " + esc(best.motor.reason)) +
          "</div>";
@@ -429,7 +429,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
       h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td></tr>\n",
                        k == c.best ? " class=\"best\"" : "", esc(r.result.strategy.name()), r.result.peak_worst_case_Nm, r.rms_per_motor_Nm.maxCoeff(),
                        r.dynamic_torque_Nm, r.motor.required_peak_Nm, r.motor.required_rms_Nm, r.motor.required_speed_rpm,
-                       esc(r.motor.fits ? r.motor.name : "none fits"));
+                       esc(r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits"));
     }
     h += "</table>\n";
     if (c.cycle_ok) {
@@ -447,7 +447,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
         }
         h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.1f} %</td><td>{:.4g} / {:.4g}</td><td>{:.0f} % / {:.0f} %</td><td>{}</td></tr>\n", k == c.best ? " class=\"best\"" : "",
                          esc(r.result.strategy.name()), d.cycle_peak_Nm, d.raise_over_holding_percent, d.required_motor_peak_Nm, d.required_motor_rms_Nm,
-                         100 * d.peak_use, 100 * d.rms_use, esc(d.fits ? d.name : "none fits: " + d.note));
+                         100 * d.peak_use, 100 * d.rms_use, esc(d.fits ? motorWithVoltage(d.name, d.voltage_V) : "none fits: " + d.note));
       }
       h += "</table>\n<div class=\"grid\">" + torqueSpeedChart(c, best.result.strategy.name()) + "</div>\n<div class=\"grid\">" +
            cycleTimeChart(c, best.result.strategy.name()) + "</div>\n";

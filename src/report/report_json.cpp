@@ -141,6 +141,7 @@ std::string compareJson(const ReportInputs& in) {
                      {"motor_fits", r.motor.fits},
                      {"motor_id", r.motor.fits ? OJson(r.motor.id) : OJson(nullptr)},
                      {"motor_name", r.motor.fits ? OJson(r.motor.name) : OJson(nullptr)},
+                     {"motor_voltage_V", r.motor.fits ? OJson(r.motor.voltage_V) : OJson(nullptr)},
                      {"motor_speed_at_peak_rpm", r.motor.fits ? OJson(r.motor.speed_at_peak_rpm) : OJson(nullptr)},
                      {"note", r.motor.reason}};
       const DutyCycleChoice& dc = r.duty;
@@ -148,6 +149,7 @@ std::string compareJson(const ReportInputs& in) {
                                    {"motor_fits", dc.fits},
                                    {"motor_id", dc.evaluated && !dc.id.empty() ? OJson(dc.id) : OJson(nullptr)},
                                    {"motor_name", dc.evaluated && !dc.name.empty() ? OJson(dc.name) : OJson(nullptr)},
+                                   {"motor_voltage_V", dc.evaluated && !dc.name.empty() ? OJson(dc.voltage_V) : OJson(nullptr)},
                                    {"cycle_peak_torque_Nm", dc.cycle_peak_Nm},
                                    {"raise_over_holding_percent", dc.raise_over_holding_percent},
                                    {"required_motor_peak_Nm", dc.required_motor_peak_Nm},
@@ -165,13 +167,17 @@ std::string compareJson(const ReportInputs& in) {
   if (c.sized) {
     j["motors"] = {{"safety_factor", c.motors.safety_factor}, {"gear_ratio", c.motors.gear_ratio},
                    {"gear_efficiency", c.motors.gear_efficiency}, {"required_crank_speed_rad_s", c.motors.crank_speed_rad_s},
-                   {"required_crank_acceleration_rad_s2", c.motors.crank_acceleration_rad_s2}};
+                   {"required_crank_acceleration_rad_s2", c.motors.crank_acceleration_rad_s2},
+                   {"supply_voltage_V", c.motors.voltage_V ? OJson(*c.motors.voltage_V) : OJson(nullptr)}};
     const StrategyRun& b = c.runs[static_cast<std::size_t>(c.best)];
     // On the duty cycle when there is one; otherwise on the holding torque plus the Eq. 8 estimate.
-    if (c.cycle_ok)
+    if (c.cycle_ok) {
       j["recommended_motor"] = b.duty.fits ? OJson(b.duty.name) : OJson(nullptr);
-    else
+      j["recommended_motor_voltage_V"] = b.duty.fits ? OJson(b.duty.voltage_V) : OJson(nullptr);
+    } else {
       j["recommended_motor"] = b.motor.fits ? OJson(b.motor.name) : OJson(nullptr);
+      j["recommended_motor_voltage_V"] = b.motor.fits ? OJson(b.motor.voltage_V) : OJson(nullptr);
+    }
     j["recommended_on"] = c.cycle_ok ? c.cycle_name : "holding torque plus the Eq. 8 crank-inertia estimate";
     j["duty_cycle"] = {{"evaluated", c.cycle_ok},
                        {"motion", c.cycle_name},
@@ -210,10 +216,10 @@ std::string compareMarkdown(const ReportInputs& in) {
   if (c.sized && c.cycle_ok)
     s += "\nMotor, on the " + c.cycle_name + ": " +
          (best.duty.fits ? fmt::format("**{}** (the motion raises the torque {:.1f} % over the worst holding torque; it uses {:.0f} % of its peak and {:.0f} % of its continuous envelope)",
-                                       best.duty.name, best.duty.raise_over_holding_percent, 100 * best.duty.peak_use, 100 * best.duty.rms_use)
+                                       motorWithVoltage(best.duty.name, best.duty.voltage_V), best.duty.raise_over_holding_percent, 100 * best.duty.peak_use, 100 * best.duty.rms_use)
                          : "none fits: " + best.duty.note) + "\n";
   else if (c.sized)
-    s += "\nMotor: " + (best.motor.fits ? "**" + best.motor.name + "**" : std::string("none fits: ") + best.motor.reason) +
+    s += "\nMotor: " + (best.motor.fits ? "**" + motorWithVoltage(best.motor.name, best.motor.voltage_V) + "**" : std::string("none fits: ") + best.motor.reason) +
          " (on the holding torque plus the Eq. 8 crank-inertia estimate, which leaves out the platform's inertia: " + c.cycle_message + ")\n";
   s += c.search ? fmt::format("\n{} workspace samples (seed {}), each strategy optimised on the same samples; the worst case is the largest motor torque "
                               "over them, two validation sets of the same size and a local search of the peaks from their worst poses and the "
@@ -251,7 +257,7 @@ std::string compareMarkdown(const ReportInputs& in) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
       s += fmt::format("| {} | {:.4g} | {:.4g} | {:.4g} | {:.4g} / {:.4g}, {:.4g} | {} |\n", strategyLabel(c, k),
                        r.result.peak_worst_case_Nm, r.rms_per_motor_Nm.maxCoeff(), r.dynamic_torque_Nm, r.motor.required_peak_Nm,
-                       r.motor.required_rms_Nm, r.motor.required_speed_rpm, r.motor.fits ? r.motor.name : "none fits");
+                       r.motor.required_rms_Nm, r.motor.required_speed_rpm, r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits");
     }
     if (c.cycle_ok) {
       s += fmt::format("\n### On the {} (the recommendation)\n\n{} ({:.4g} s, {} steps at {:.4g} Hz; docs/dynamics.md). Torque along it: gravity, compensation, and the inertia of platform, payload, "
@@ -268,7 +274,7 @@ std::string compareMarkdown(const ReportInputs& in) {
         }
         s += fmt::format("| {} | {:.4g} | {:.1f} | {:.4g} / {:.4g} | {:.0f} % / {:.0f} % | {} |\n", strategyLabel(c, k), d.cycle_peak_Nm,
                          d.raise_over_holding_percent, d.required_motor_peak_Nm, d.required_motor_rms_Nm, 100 * d.peak_use, 100 * d.rms_use,
-                         d.fits ? d.name : "none fits: " + d.note);
+                         d.fits ? motorWithVoltage(d.name, d.voltage_V) : "none fits: " + d.note);
       }
       s += "\nWhat the duty-cycle torque assumes, and leaves out:\n\n";
       for (const std::string& n : c.cycle_notes) s += "- " + n + "\n";

@@ -270,6 +270,7 @@ struct MotorsSpec {
   double crank_speed_rad_s = 0;   // required crank speed
   double crank_acceleration_rad_s2 = 0;
   std::vector<std::string> candidates;  // catalogue ids to choose from; empty = the whole catalogue
+  std::optional<double> voltage_V;      // supply voltage: each motor's rating there; empty = each motor's default rating
   std::vector<DutyCycleSpec> duty_cycles;  // named motions to size on; empty = the default cycle
 };
 

@@ -26,6 +26,7 @@ struct MotorChoice {
   double required_rms_Nm = 0;      // at the motor: safety factor * RMS / (ratio * efficiency)
   double required_speed_rpm = 0;   // at the motor
   double speed_at_peak_rpm = 0;    // of the chosen motor, on its linear torque-speed line
+  double voltage_V = 0;            // the supply voltage of the rating used
   std::string reason;              // why nothing fits, or what limits the choice
 };
 
@@ -114,6 +115,8 @@ Comparison compareStrategies(const Platform& platform, const DesignSpec& spec, c
 // The motor a table shows for a run: on the duty cycle when the comparison has one, else on the
 // holding torque plus the Eq. 8 estimate; "solver failed: not sized" for an unusable run.
 std::string motorLabel(const Comparison& c, const StrategyRun& r);
+// "NAME (6 V)": a motor with the supply voltage of the rating it was sized on.
+std::string motorWithVoltage(const std::string& name, double voltage_V);
 // What the cycle sized on is, in one sentence (the report's duty-cycle section).
 std::string cycleDescription(const Comparison& c);
 // One sentence on how much of the workspace box is reachable and the task-workspace result.

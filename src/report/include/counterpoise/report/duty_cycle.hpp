@@ -57,6 +57,7 @@ struct DutyCycleChoice {
   bool evaluated = false;   // the cycle and the strategy were usable
   bool fits = false;
   std::string id, name;     // the chosen motor, or the best candidate when none fits
+  double voltage_V = 0;     // the supply voltage of its rating
   double peak_use = 0;      // max over operating points of the torque needed / the peak envelope there
   double rms_use = 0;       // RMS needed / continuous envelope at the RMS speed
   double required_motor_peak_Nm = 0;  // at the motor's output, safety factor included, with its rotor
