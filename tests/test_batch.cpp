@@ -31,7 +31,8 @@ struct Named {
 const Named kDesigns[] = {{"designs/seed-6rss.json", 0.06, 0.4},
                           {"designs/motion-sim-rotary.json", 0.25, 0.3},
                           {"designs/camera-positioner.json", 0.03, 0.6},
-                          {"tests/data/asymmetric.json", 0.05, 0.4}};
+                          {"tests/data/asymmetric.json", 0.05, 0.4},
+                          {"tests/data/camera-ball-links.json", 0.03, 0.6}};
 
 TEST(Batch, VerdictsAndTorquesEqualTheScalarPath) {
   for (const Named& nd : kDesigns) {

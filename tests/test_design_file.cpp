@@ -270,5 +270,26 @@ TEST(DesignFile, MissingUnitsRangeValuesAndPlausibilityAreStated) {
   }
 }
 
+TEST(DesignFile, JointAxesAndTypesAreReadAndCheckedForSense) {
+  const DesignSpec d = loadDesignFile(test::repoPath("tests/data/camera-ball-links.json"));
+  EXPECT_EQ(d.cones.crank_joint.axis, ConeAxisKind::CrankAxis);
+  EXPECT_TRUE(d.cones.crank_joint.pin);
+  EXPECT_EQ(d.cones.platform_joint.axis, ConeAxisKind::PlatformNormal);
+  EXPECT_FALSE(d.cones.platform_joint.pin);
+  json j = seedJson();
+  j["joint_cone_limits"] = {{"crank_joint_half_angle", 30}, {"crank_joint_axis", {0, 0, 2}}};
+  const DesignSpec v = parseDesignText(j.dump(), "v.json");
+  EXPECT_EQ(v.cones.crank_joint.axis, ConeAxisKind::Vector);
+  EXPECT_EQ(v.cones.crank_joint.vector, Eigen::Vector3d(0, 0, 1));
+  j["joint_cone_limits"] = {{"crank_joint_half_angle", 30}, {"crank_joint_type", "pin"}};
+  expectPath(j, "/joint_cone_limits/crank_joint_type", "a pin joint needs its pin's axis in crank_joint_axis");
+  j["joint_cone_limits"] = {{"platform_joint_axis", "platform_normal"}};
+  expectPath(j, "/joint_cone_limits/platform_joint_axis", "expected platform_joint_half_angle too");
+  j["joint_cone_limits"] = {{"platform_joint_half_angle", 95}, {"platform_joint_axis", "platform_normal"}, {"platform_joint_type", "pin"}};
+  expectPath(j, "/joint_cone_limits/platform_joint_half_angle", "expected a misalignment below 90 deg");
+  j["joint_cone_limits"] = {{"crank_joint_half_angle", 30}, {"crank_joint_axis", "platform_normal"}};
+  expectPath(j, "/joint_cone_limits/crank_joint_axis", "crank_axis");
+}
+
 }  // namespace
 }  // namespace counterpoise

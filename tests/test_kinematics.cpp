@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 
 #include "counterpoise/kinematics/reachability.hpp"
@@ -220,6 +221,77 @@ TEST(Kinematics, ConditionNumberGrowsTowardsASingularity) {
   }
   ASSERT_TRUE(reach(in));
   EXPECT_GT(jacobianConditioning(m, d).condition_number, 1e4 * at_home);
+}
+
+// Joint limits about other axes (issue 15, item 5), against an independent geometric rule: the rod
+// vector from the crank tip (pivot + l (cos t u + sin t w), t from the unlimited model) to the
+// platform joint (p + R s_P, from the spec), its tilt from the plane normal to the motor axis
+// asin(|r . a| / |r|) for the crank's pin joint, its angle to the platform normal R z for the
+// platform's socket.
+TEST(Kinematics, PinAndSocketJointsAboutChosenAxesMatchADirectGeometricCheck) {
+  const DesignSpec spec = loadDesignFile(test::repoPath("tests/data/camera-ball-links.json"));
+  ASSERT_TRUE(spec.cones.crank_joint.pin);
+  ASSERT_EQ(spec.cones.crank_joint.axis, ConeAxisKind::CrankAxis);
+  ASSERT_EQ(spec.cones.platform_joint.axis, ConeAxisKind::PlatformNormal);
+  const double pin_deg = 25, socket_deg = 55;
+  DesignSpec free_spec = spec;
+  free_spec.cones = {};
+  const Platform m = buildPlatform(spec), f = buildPlatform(free_spec);
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int compared = 0, pin_rejected = 0, socket_rejected = 0;
+  for (int k = 0; k < 20000; ++k) {
+    const Pose pose = poseFromOffset(m, Vec3(u(rng), u(rng), u(rng)) * 0.01, Vec3(u(rng), u(rng), u(rng)) * 0.5);
+    PoseData df, dm;
+    if (!inverseKinematics(f, pose, df).ok()) continue;  // reach and crank limits: not the point here
+    bool pin_ok = true, socket_ok = true;
+    for (int i = 0; i < kLegs; ++i) {
+      const BaseLegSpec& b = spec.base[static_cast<std::size_t>(i)];
+      const double t = df.legs[static_cast<std::size_t>(i)].theta_rad();
+      const Vec3 w = b.axis_B.cross(b.crank_zero_B);
+      const Vec3 tip = b.p_BO_B + spec.crank.length_m * (std::cos(t) * b.crank_zero_B + std::sin(t) * w);
+      const Vec3 r = (pose.p_BP_B + pose.R_BP * spec.platform.p_PS_P[static_cast<std::size_t>(i)] - tip).normalized();
+      pin_ok = pin_ok && std::asin(std::abs(r.dot(b.axis_B))) * 180 / M_PI <= pin_deg;
+      socket_ok = socket_ok && std::acos(r.dot(pose.R_BP * Vec3::UnitZ())) * 180 / M_PI <= socket_deg;
+    }
+    const IkStatus st = inverseKinematics(m, pose, dm);
+    ASSERT_EQ(st.ok(), pin_ok && socket_ok) << "pose " << k << ": " << st.message(m);
+    if (!pin_ok) {
+      ++pin_rejected;
+      EXPECT_TRUE(st.reason == LegFailure::CrankJointCone || st.reason == LegFailure::PlatformJointCone);
+    } else if (!socket_ok) {
+      ++socket_rejected;
+      EXPECT_EQ(st.reason, LegFailure::PlatformJointCone);
+    }
+    ++compared;
+  }
+  EXPECT_GT(compared, 10000);
+  EXPECT_GT(pin_rejected, 500);
+  EXPECT_GT(socket_rejected, 50);
+  // The message says what a pin joint's limit is.
+  const IkStatus st = inverseKinematics(m, poseFromOffset(m, Vec3(0.008, 0, -0.008), Vec3(0, 0, 30 * M_PI / 180)), *std::make_unique<PoseData>());
+  EXPECT_NE(st.message(m).find("crank-end pin joint tilts"), std::string::npos) << st.message(m);
+  EXPECT_NE(st.message(m).find("beyond its misalignment 25 deg"), std::string::npos) << st.message(m);
+}
+
+// A vector axis is used as given, and a socket axis that leaves the home rod outside its cone is
+// an input error naming the limit.
+TEST(Kinematics, AJointAxisThatExcludesHomeIsAnInputError) {
+  DesignSpec spec = loadDesignFile(test::repoPath("tests/data/camera-ball-links.json"));
+  spec.cones.platform_joint.axis = ConeAxisKind::Vector;
+  spec.cones.platform_joint.vector = Vec3(1, 0, 0);  // along x_P: far from every home rod
+  try {
+    buildPlatform(spec);
+    ADD_FAILURE() << "no error";
+  } catch (const InputError& e) {
+    EXPECT_EQ(e.json_path(), "/joint_cone_limits/platform_joint_half_angle");
+    EXPECT_NE(std::string(e.what()).find("the home pose is outside a joint's limit: leg"), std::string::npos) << e.what();
+  }
+  spec.cones.platform_joint.vector = Vec3(0, 0, 1);  // the platform normal, given as a vector
+  const Platform a = buildPlatform(spec);
+  spec.cones.platform_joint.axis = ConeAxisKind::PlatformNormal;
+  const Platform b = buildPlatform(spec);
+  for (int i = 0; i < kLegs; ++i) EXPECT_EQ(a.legs[static_cast<std::size_t>(i)].cone_axis_P, b.legs[static_cast<std::size_t>(i)].cone_axis_P);
 }
 
 }  // namespace

@@ -275,7 +275,8 @@ void readPlatform(const Cursor& root, const Units& u, DesignSpec& d) {
 void readCones(const Cursor& root, const Units& u, DesignSpec& d) {
   if (!root.has("joint_cone_limits")) return;
   const Cursor c = root.at("joint_cone_limits");
-  c.allowOnlyKeys({"crank_joint_half_angle", "platform_joint_half_angle"});
+  c.allowOnlyKeys({"crank_joint_half_angle", "platform_joint_half_angle", "crank_joint_axis", "platform_joint_axis", "crank_joint_type",
+                   "platform_joint_type"});
   auto read = [&](const char* key) -> std::optional<double> {
     if (!c.has(key)) return std::nullopt;
     const double a = c.at(key).positive(u.angle_rad);
@@ -284,6 +285,28 @@ void readCones(const Cursor& root, const Units& u, DesignSpec& d) {
   };
   d.cones.crank_joint_rad = read("crank_joint_half_angle");
   d.cones.platform_joint_rad = read("platform_joint_half_angle");
+  auto joint = [&](const char* axis_key, const char* type_key, const char* half_key, const char* body_axis, ConeAxisKind body_kind,
+                   JointLimitSpec& out) {
+    if (c.has(axis_key)) {
+      const Cursor a = c.at(axis_key);
+      if (a.isArray()) {
+        out.axis = ConeAxisKind::Vector;
+        out.vector = a.unitVec3();
+      } else {
+        out.axis = a.oneOf({"rod_home", body_axis}) == "rod_home" ? ConeAxisKind::RodHome : body_kind;
+      }
+    }
+    if (c.has(type_key)) out.pin = c.at(type_key).oneOf({"socket", "pin"}) == "pin";
+    if (out.pin && out.axis == ConeAxisKind::RodHome)
+      c.at(type_key).fail(std::string("expected \"socket\" with the rod_home axis (a pin joint needs its pin's axis in ") + axis_key + ")");
+    if (out.pin && c.has(half_key) && c.at(half_key).number(u.angle_rad) >= M_PI / 2)
+      c.at(half_key).fail("expected a misalignment below 90 deg for a pin joint (the rod's tilt from the plane normal to the pin)");
+    if ((c.has(axis_key) || c.has(type_key)) && !c.has(half_key))
+      c.at(c.has(axis_key) ? axis_key : type_key).fail(std::string("expected ") + half_key + " too (an axis without a limit checks nothing)");
+  };
+  joint("crank_joint_axis", "crank_joint_type", "crank_joint_half_angle", "crank_axis", ConeAxisKind::CrankAxis, d.cones.crank_joint);
+  joint("platform_joint_axis", "platform_joint_type", "platform_joint_half_angle", "platform_normal", ConeAxisKind::PlatformNormal,
+        d.cones.platform_joint);
 }
 
 Range readRange(const Cursor& c, double scale) {

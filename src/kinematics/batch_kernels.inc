@@ -89,12 +89,14 @@ CP_FLATTEN void inverseKinematicsBatch(const Platform& m, const PoseBatch& b, Ba
       Lanes dot = Lanes::Zero();
       for (int r = 0; r < 3; ++r) dot += g.r[r] * (ca(0) * g.e[r] + ca(1) * g.de[r] + ca(2) * L.a_B(r));
       cone_c = outsideCone(dot, m.cone_cos_crank, r2);
+      if (m.cone_pin_crank) cone_c = cone_c || outsideCone(-dot, m.cone_cos_crank, r2);
     }
     if (m.cone_cos_platform > -1.5) {
       const Vec3& cp = L.cone_axis_P;
       Lanes dot = Lanes::Zero();
       for (int r = 0; r < 3; ++r) dot += g.r[r] * (b.R[3 * r] * cp(0) + b.R[3 * r + 1] * cp(1) + b.R[3 * r + 2] * cp(2));
       cone_p = outsideCone(dot, m.cone_cos_platform, r2);
+      if (m.cone_pin_platform) cone_p = cone_p || outsideCone(-dot, m.cone_cos_platform, r2);
     }
     code[i] = reach_fail.select(LaneInts::Constant(kReach),
                                 crank_fail.select(LaneInts::Constant(kCrank),

@@ -51,10 +51,19 @@ std::string IkStatus::message(const Platform& model) const {
                     au.c_str(), limit / A, au.c_str());
       break;
     case LegFailure::CrankJointCone:
-      std::snprintf(buf, sizeof buf, "leg %d: crank-end spherical joint at %.6g %s exceeds its cone half-angle %.6g %s",
-                    leg + 1, value / A, au.c_str(), limit / A, au.c_str());
+      if (pin)
+        std::snprintf(buf, sizeof buf, "leg %d: crank-end pin joint tilts %.6g %s from the plane normal to its pin, beyond its misalignment %.6g %s",
+                      leg + 1, value / A, au.c_str(), limit / A, au.c_str());
+      else
+        std::snprintf(buf, sizeof buf, "leg %d: crank-end spherical joint at %.6g %s exceeds its cone half-angle %.6g %s",
+                      leg + 1, value / A, au.c_str(), limit / A, au.c_str());
       break;
     case LegFailure::PlatformJointCone:
+      if (pin) {
+        std::snprintf(buf, sizeof buf, "leg %d: platform-end pin joint tilts %.6g %s from the plane normal to its pin, beyond its misalignment %.6g %s",
+                      leg + 1, value / A, au.c_str(), limit / A, au.c_str());
+        break;
+      }
       std::snprintf(buf, sizeof buf,
                     "leg %d: platform-end spherical joint at %.6g %s exceeds its cone half-angle %.6g %s", leg + 1,
                     value / A, au.c_str(), limit / A, au.c_str());
@@ -108,26 +117,25 @@ IkStatus solveAll(const Platform& m, const Pose& pose, PoseData& data, bool chec
     auto outside = [](double dot, double cos_lim, double r2) {
       return cos_lim >= 0 ? (dot < 0 || dot * dot < cos_lim * cos_lim * r2) : (dot < 0 && dot * dot > cos_lim * cos_lim * r2);
     };
+    // A socket: the angle from its axis against the half-angle. A pin: the tilt from the plane
+    // normal to the pin, asin(|r . s| / |r|), against the misalignment (both cones, +s and -s).
+    auto cone = [&](double dot, double cos_lim, bool pin, LegFailure why) {
+      const double r2 = L.r_B.squaredNorm();
+      if (!outside(dot, cos_lim, r2) && !(pin && outside(-dot, cos_lim, r2))) return false;
+      const double c = std::max(-1.0, std::min(1.0, dot / std::sqrt(r2)));
+      st.reason = why;
+      st.leg = i;
+      st.value = pin ? std::asin(std::abs(c)) : std::acos(c);
+      st.limit = pin ? std::asin(-cos_lim) : std::acos(cos_lim);
+      st.pin = pin;
+      return true;
+    };
     if (m.cone_cos_crank > -1.5) {
       const Vec3 ax = leg.cone_axis_crank(0) * L.e_B + leg.cone_axis_crank(1) * L.de_B + leg.cone_axis_crank(2) * leg.a_B;
-      const double dot = L.r_B.dot(ax), r2 = L.r_B.squaredNorm();
-      if (outside(dot, m.cone_cos_crank, r2)) {
-        st.reason = LegFailure::CrankJointCone;
-        st.leg = i;
-        st.value = std::acos(std::max(-1.0, std::min(1.0, dot / std::sqrt(r2))));
-        st.limit = std::acos(m.cone_cos_crank);
-        return st;
-      }
+      if (cone(L.r_B.dot(ax), m.cone_cos_crank, m.cone_pin_crank, LegFailure::CrankJointCone)) return st;
     }
     if (m.cone_cos_platform > -1.5) {
-      const double dot = L.r_B.dot(pose.R_BP * leg.cone_axis_P), r2 = L.r_B.squaredNorm();
-      if (outside(dot, m.cone_cos_platform, r2)) {
-        st.reason = LegFailure::PlatformJointCone;
-        st.leg = i;
-        st.value = std::acos(std::max(-1.0, std::min(1.0, dot / std::sqrt(r2))));
-        st.limit = std::acos(m.cone_cos_platform);
-        return st;
-      }
+      if (cone(L.r_B.dot(pose.R_BP * leg.cone_axis_P), m.cone_cos_platform, m.cone_pin_platform, LegFailure::PlatformJointCone)) return st;
     }
   }
   fillJacobians(m, data);
@@ -329,9 +337,27 @@ Platform buildPlatform(const DesignSpec& spec) {
       s.limit = th < m.theta_min_rad ? m.theta_min_rad : m.theta_max_rad;
       throw InputError(spec.source_file, "/crank/angle_limits", "the home pose is outside the crank limits: " + s.message(m));
     }
+    // Cone axes in the socket's body (docs/design-format.md section 7): the home rod direction, the
+    // motor axis or the platform normal (turned to the home rod's side for a socket), or a vector.
     const Vec3 rhat = L.r_B.normalized();
-    m.legs[i].cone_axis_crank = Vec3(rhat.dot(L.e_B), rhat.dot(L.de_B), rhat.dot(m.legs[i].a_B));
-    m.legs[i].cone_axis_P = m.home.R_BP.transpose() * rhat;
+    const Vec3 r_crank(rhat.dot(L.e_B), rhat.dot(L.de_B), rhat.dot(m.legs[i].a_B)), r_P = m.home.R_BP.transpose() * rhat;
+    auto axis = [](const JointLimitSpec& j, const Vec3& r_body, const Vec3& body_axis) -> Vec3 {
+      switch (j.axis) {
+        case ConeAxisKind::RodHome: return r_body;
+        case ConeAxisKind::Vector: return j.vector;
+        default: return !j.pin && r_body.dot(body_axis) < 0 ? Vec3(-body_axis) : body_axis;
+      }
+    };
+    m.legs[i].cone_axis_crank = axis(spec.cones.crank_joint, r_crank, Vec3::UnitZ());
+    m.legs[i].cone_axis_P = axis(spec.cones.platform_joint, r_P, Vec3::UnitZ());
+  }
+  // With an axis other than the rod's home direction, home itself may be outside a joint's limit.
+  {
+    PoseData checked;
+    const IkStatus hs = inverseKinematics(m, m.home, checked);
+    if (hs.reason == LegFailure::CrankJointCone || hs.reason == LegFailure::PlatformJointCone)
+      throw InputError(spec.source_file, hs.reason == LegFailure::CrankJointCone ? "/joint_cone_limits/crank_joint_half_angle" : "/joint_cone_limits/platform_joint_half_angle",
+                       "the home pose is outside a joint's limit: " + hs.message(m));
   }
   if (!(jacobianConditioning(m, data).condition_number < 1e8))
     throw InputError(spec.source_file, "/home", "the home pose is singular: the rods cannot hold the platform there");

@@ -71,8 +71,12 @@ Platform assemblePlatform(const DesignSpec& spec) {
     c.body_com_P = c.body_mass_kg > 0 ? Vec3(body_first / c.body_mass_kg) : Vec3::Zero();
     m.loads.push_back(c);
   }
-  if (spec.cones.crank_joint_rad) m.cone_cos_crank = std::cos(*spec.cones.crank_joint_rad);
-  if (spec.cones.platform_joint_rad) m.cone_cos_platform = std::cos(*spec.cones.platform_joint_rad);
+  m.cone_pin_crank = spec.cones.crank_joint.pin;
+  m.cone_pin_platform = spec.cones.platform_joint.pin;
+  if (spec.cones.crank_joint_rad)
+    m.cone_cos_crank = m.cone_pin_crank ? -std::sin(*spec.cones.crank_joint_rad) : std::cos(*spec.cones.crank_joint_rad);
+  if (spec.cones.platform_joint_rad)
+    m.cone_cos_platform = m.cone_pin_platform ? -std::sin(*spec.cones.platform_joint_rad) : std::cos(*spec.cones.platform_joint_rad);
   m.home.p_BP_B = spec.home.p_BP_B;
   m.home.R_BP = rotationFromRpy(spec.home.rpy_rad);
   m.branch_sign = spec.branch == IkBranch::Positive ? 1.0 : -1.0;

@@ -169,10 +169,12 @@ SearchEvaluation PeakSearch::evaluate(const SearchTarget& target, const Vec6& c)
       const Vec3& ca3 = m_.legs[static_cast<std::size_t>(i)].cone_axis_crank;
       const Vec3A ax = ca3(0) * L.e_B + ca3(1) * L.de_B + ca3(2) * m_.legs[static_cast<std::size_t>(i)].a_B.cast<AD>();
       addConstraint(L.r_B.dot(ax) / rn - m_.cone_cos_crank - kMargin);
+      if (m_.cone_pin_crank) addConstraint(-L.r_B.dot(ax) / rn - m_.cone_cos_crank - kMargin);
     }
     if (m_.cone_cos_platform > -1.5) {
       const Vec3A ax = R * m_.legs[static_cast<std::size_t>(i)].cone_axis_P.cast<AD>();
       addConstraint(L.r_B.dot(ax) / rn - m_.cone_cos_platform - kMargin);
+      if (m_.cone_pin_platform) addConstraint(-L.r_B.dot(ax) / rn - m_.cone_cos_platform - kMargin);
     }
   }
   // The dimensionless inverse Jacobian M and its singular values' derivatives, u^T dM v.

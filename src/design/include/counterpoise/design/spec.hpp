@@ -58,9 +58,20 @@ struct PlatformSpec {
 
 // Half-angles of the spherical joints' cones, measured from the rod's direction at home,
 // expressed in the body that carries the socket (crank or platform).
+// Each joint's limit is a cone about an axis in its body ("socket": the rod within the half-angle
+// of the axis) or, for a joint on a pin (rod ends, ball links), a band: the rod within the
+// half-angle of the plane normal to the pin. The axis: the rod's home direction (the default),
+// the motor axis (crank) or the platform normal (platform), or a vector in the body's frame.
+enum class ConeAxisKind { RodHome, CrankAxis, PlatformNormal, Vector };
+struct JointLimitSpec {
+  ConeAxisKind axis = ConeAxisKind::RodHome;
+  Eigen::Vector3d vector = Eigen::Vector3d::Zero();  // unit; crank frame (u, w, a) or P
+  bool pin = false;                                   // band about the plane normal to the axis
+};
 struct ConeLimitSpec {
   std::optional<double> crank_joint_rad;
   std::optional<double> platform_joint_rad;
+  JointLimitSpec crank_joint, platform_joint;
 };
 
 // A pose of the platform frame P in the base frame B: position, then roll-pitch-yaw

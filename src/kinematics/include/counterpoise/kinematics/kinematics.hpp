@@ -30,6 +30,7 @@ struct IkStatus {
   int leg = -1;        // 0-based leg that failed
   double value = 0;    // the offending quantity (see message())
   double limit = 0;
+  bool pin = false;    // a cone failure at a pin joint: value and limit are tilts from the pin's normal plane
   bool ok() const { return reason == LegFailure::None; }
   // Human sentence, legs numbered from 1; lengths and angles in the model's display units.
   std::string message(const Platform& model) const;

@@ -80,6 +80,10 @@ struct Platform {
   std::vector<LoadCase> loads;  // at least one
   double cone_cos_crank = -2;   // cos of the half-angle; -2 disables
   double cone_cos_platform = -2;
+  // A pin joint's band |r . s| <= sin(alpha) |r| is two cones of half-angle 90 deg + alpha about
+  // +s and -s: cone_cos_* = -sin(alpha), and the check runs with the axis and with its negative.
+  bool cone_pin_crank = false;
+  bool cone_pin_platform = false;
   Pose home;
   double branch_sign = 1;        // +1 positive branch, -1 negative
   double characteristic_length_m;  // mean |p_PS_P|, turns rotation into length in the Jacobian

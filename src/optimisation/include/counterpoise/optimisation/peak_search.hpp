@@ -52,8 +52,10 @@ struct SearchEvaluation {
   double value = 0;
   Vec6 gradient = Vec6::Zero();
   int constraints = 0;
-  std::array<double, 40> g{};
-  std::array<Vec6, 40> dg{};
+  // 6 reach + 12 crank limits + up to 24 cone rows (pin joints give two per joint) + 2 margin.
+  static constexpr int kMaxConstraints = 44;
+  std::array<double, kMaxConstraints> g{};
+  std::array<Vec6, kMaxConstraints> dg{};
 };
 
 class PeakSearch {
