@@ -63,6 +63,8 @@ DOCS = {
     "compare": ["docs/report.md", "docs/optimise.md"],
     "workspace": ["docs/workspace.md"],
     "verify": ["docs/verify.md"],
+    "home": ["docs/workspace.md"],
+    "dynamics": ["docs/dynamics.md"],
 }
 
 # Objects whose keys are data (checked as element.field, rule 4), by their key.
@@ -252,6 +254,10 @@ def main():
     r.json_out("verify", ["verify", seed, "--json", "--poses", "1", "--quiet"])
     if written:
         r.json_out("verify", ["verify", written[0], "--json", "--poses", "1", "--quiet"])
+
+    # home --json, and dynamics --json.
+    r.json_out("home", ["home", seed, "--json", "--draws", "200", "--heights", "3"])
+    r.json_out("dynamics", ["dynamics", seed, "--json", "--rate", "100", "--quiet"])
 
     # The check.
     spans = {}

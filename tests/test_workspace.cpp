@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "counterpoise/cli/cli.hpp"
+#include "counterpoise/workspace/home_height.hpp"
 #include "counterpoise/workspace/hull.hpp"
 #include "counterpoise/workspace/workspace.hpp"
 #include "delaunay_volume.hpp"
@@ -276,7 +277,10 @@ TEST(Workspace, HaltonSamplesAreDeterministicAndSpreadEvenly) {
   const std::vector<Pose> r = drawPoses(m, ws, o);
   EXPECT_LT(chi2(a), 5.0);
   EXPECT_GT(chi2(r), 20.0);  // chi-square with 63 dof: below 20 has probability < 1e-7
-  const WorkspaceSamples w = sampleWorkspace(m, ws, SampleOptions{4096, 1, true});
+  SampleOptions ho;
+  ho.samples = 4096;
+  ho.halton = true;
+  const WorkspaceSamples w = sampleWorkspace(m, ws, ho);
   EXPECT_GT(w.size(), 1000u);
 }
 
@@ -284,7 +288,6 @@ TEST(Workspace, CrankLimitJustInsideAndJustOutsideAreClassifiedCorrectly) {
   DesignSpec spec = seedSpec();
   spec.cones = {};
   const Platform m = buildPlatform(spec);
-  const WorkspaceSpec& ws = *spec.workspace;
   PoseData d;
   double inside = 0.0, outside = -0.037;  // lowering the platform lowers the cranks to -70 deg
   for (int it = 0; it < 200; ++it) {
@@ -448,6 +451,88 @@ TEST(Workspace, SamplesCarryTorquesForEveryPayloadCase) {
     for (int l = 0; l < 2; ++l)
       EXPECT_LT((w.torque(k, l) - exactGravityTorques(m, d, w.samples[k].pose, l)).norm(), 1e-15);
   }
+}
+
+// `home` (issue 15, item 7). The zero-crank height is closed form (the rod from the crank tip at
+// theta = 0 to the platform joint); the inverse kinematics, solved independently, must put every
+// crank at 0 there. The reachable band's ends are where buildPlatform starts refusing the home.
+TEST(Home, TheZeroCrankHeightPutsEveryCrankAtZeroAndTheBandEndsWhereHomeFails) {
+  const DesignSpec seed = seedSpec();
+  const HomeHeightReport r = suggestHomeHeight(seed, 2000, 21, 1);
+  ASSERT_TRUE(r.zero_crank_common);
+  DesignSpec at = seed;
+  at.home.p_BP_B.z() = r.zero_crank_z_m[0];
+  const Platform m = buildPlatform(at);
+  PoseData d;
+  ASSERT_TRUE(inverseKinematics(m, m.home, d).ok());
+  for (int i = 0; i < kLegs; ++i) EXPECT_NEAR(d.legs[static_cast<std::size_t>(i)].theta_rad(), 0.0, 1e-12) << i;
+  // The asymmetric test design: one height per leg, each zeroing its own crank.
+  const DesignSpec asym = loadDesignFile(test::repoPath("tests/data/asymmetric.json"));
+  const HomeHeightReport a = suggestHomeHeight(asym, 10, 2, 1);
+  EXPECT_FALSE(a.zero_crank_common);
+  EXPECT_GT(a.zero_crank_spread_m, 1e-3);
+  EXPECT_TRUE(a.scan.empty());  // no workspace section
+  for (int i = 0; i < kLegs; ++i) {
+    DesignSpec s = asym;
+    s.home.p_BP_B.z() = a.zero_crank_z_m[static_cast<std::size_t>(i)];
+    const Platform mi = assemblePlatform(s);  // home may be outside another leg's limits
+    PoseData di;
+    inverseKinematicsUnchecked(mi, mi.home, di);
+    EXPECT_NEAR(di.legs[static_cast<std::size_t>(i)].theta_rad(), 0.0, 1e-12) << i;
+  }
+  // The band: valid just inside both ends, refused just outside.
+  ASSERT_LT(r.reach_lo_m, r.reach_hi_m);
+  auto valid = [&](double z) {
+    DesignSpec s = seed;
+    s.home.p_BP_B.z() = z;
+    try {
+      buildPlatform(s);
+      return true;
+    } catch (const InputError&) {
+      return false;
+    }
+  };
+  EXPECT_TRUE(valid(r.reach_lo_m + 1e-7));
+  EXPECT_FALSE(valid(r.reach_lo_m - 1e-7));
+  EXPECT_TRUE(valid(r.reach_hi_m - 1e-7));
+  EXPECT_FALSE(valid(r.reach_hi_m + 1e-7));
+  EXPECT_LT(r.reach_lo_m, seed.home.p_BP_B.z());
+  EXPECT_GT(r.reach_hi_m, seed.home.p_BP_B.z());
+}
+
+// The largest-workspace height, checked with the workspace sampler's own independent draws:
+// more of the box is reachable there than at the design's home.
+TEST(Home, TheSuggestedHeightReachesMoreOfTheBoxByTheSamplersOwnCount) {
+  const DesignSpec seed = seedSpec();
+  const HomeHeightReport r = suggestHomeHeight(seed, 4000, 41, 1);
+  ASSERT_EQ(r.scan.size(), 41u);
+  for (const HomeHeightCandidate& c : r.scan) EXPECT_LE(c.reachable_fraction, r.best_fraction);
+  ASSERT_GT(r.best_fraction, r.design_fraction + 0.02);
+  DesignSpec best = seed;
+  best.home.p_BP_B.z() = r.best_z_m;
+  SampleOptions o;
+  o.samples = 20000;
+  o.seed = 5;
+  const double f_best = sampleWorkspace(buildPlatform(best), *best.workspace, o).reachableFraction();
+  const double f_design = sampleWorkspace(buildPlatform(seed), *seed.workspace, o).reachableFraction();
+  // Binomial standard error at 20000 draws is about 0.0035: the gap is many of them.
+  EXPECT_GT(f_best, f_design + 0.02) << f_best << " vs " << f_design;
+  EXPECT_NEAR(f_best, r.best_fraction, 0.03);
+}
+
+TEST(Home, TheCommandPrintsTheThreeAnswers) {
+  const test::CliRun t = test::run({"home", test::repoPath("designs/seed-6rss.json"), "--draws", "500"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("every crank at 0 deg: z = 164.5"), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("reachable heights at the home x, y and orientation: "), std::string::npos) << t.out;
+  EXPECT_NE(t.out.find("largest workspace: z = "), std::string::npos) << t.out;
+  const test::CliRun j = test::run({"home", test::repoPath("designs/seed-6rss.json"), "--draws", "500", "--heights", "5", "--json"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  const auto v = nlohmann::json::parse(j.out);
+  EXPECT_TRUE(v["zero_crank"]["common"].get<bool>());
+  EXPECT_EQ(v["largest_workspace"]["scan"].size(), 5u);
+  EXPECT_EQ(v["reachable_heights_m"].size(), 2u);
+  EXPECT_EQ(test::run({"home", test::repoPath("designs/seed-6rss.json"), "--heights", "1"}).code, 2);
 }
 
 }  // namespace

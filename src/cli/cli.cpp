@@ -9,6 +9,7 @@
 #include "torque_command.hpp"
 #include "compare_command.hpp"
 #include "dynamics_command.hpp"
+#include "home_command.hpp"
 #include "optimise_command.hpp"
 #include "verify_command.hpp"
 #include "workspace_command.hpp"
@@ -125,6 +126,14 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   dy->add_flag("--json", dynamics.json, "Print the results as JSON");
   dy->add_flag("--quiet", dynamics.quiet, "No progress on stderr");
 
+  HomeOptions home;
+  CLI::App* hm = app.add_subcommand("home", "Suggest a home height: every crank at 0, the reachable band, the largest workspace (docs/workspace.md)");
+  hm->add_option("design", home.design_path, "Design file (JSON) with a workspace section")->required();
+  hm->add_option("--draws", home.draws, "Poses drawn in the workspace box at each height (default 4000; the same poses at every height)");
+  hm->add_option("--heights", home.heights, "Candidate heights over the reachable band (default 41)");
+  hm->add_option("--seed", home.seed, "Seed for the draws (default: the design's)");
+  hm->add_flag("--json", home.json, "Print the results as JSON");
+
   // A misspelt subcommand: name it and the nearest (CLI11 would only say one is required).
   if (!args.empty() && !args[0].empty() && args[0][0] != '-') {
     std::vector<std::string> names;
@@ -135,7 +144,7 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (std::find(names.begin(), names.end(), args[0]) == names.end()) {
       const std::string near = closestMatch(args[0], names);
       err << "error: unknown subcommand \"" << args[0] << "\"" << (near.empty() ? std::string() : "; did you mean \"" + near + "\"?")
-          << " (subcommands: torque workspace optimise compare report export-mjcf verify dynamics)\n";
+          << " (subcommands: torque workspace optimise compare report export-mjcf verify dynamics home)\n";
       return kExitUsage;
     }
   }
@@ -168,6 +177,7 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     if (vf->parsed()) return runVerify(verify, out, err);
     if (rp->parsed()) return runReport(report, out, err);
     if (dy->parsed()) return runDynamics(dynamics, out, err);
+    if (hm->parsed()) return runHome(home, out, err);
   } catch (const InputError& e) {
     err << "error: " << e.what() << "\n";
     return kExitBadInput;
