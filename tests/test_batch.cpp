@@ -32,7 +32,8 @@ const Named kDesigns[] = {{"designs/seed-6rss.json", 0.06, 0.4},
                           {"designs/motion-sim-rotary.json", 0.25, 0.3},
                           {"designs/camera-positioner.json", 0.03, 0.6},
                           {"tests/data/asymmetric.json", 0.05, 0.4},
-                          {"tests/data/camera-ball-links.json", 0.03, 0.6}};
+                          {"tests/data/camera-ball-links.json", 0.03, 0.6},
+                          {"tests/data/seed-thick-rods.json", 0.03, 0.2}};
 
 TEST(Batch, VerdictsAndTorquesEqualTheScalarPath) {
   for (const Named& nd : kDesigns) {
@@ -77,6 +78,9 @@ TEST(Batch, VerdictsAndTorquesEqualTheScalarPath) {
     EXPECT_GT(compared, 1000) << nd.file;
     EXPECT_GT(seen[static_cast<std::size_t>(Rejection::RodCannotReach)] + seen[static_cast<std::size_t>(Rejection::CrankLimit)], 100)
         << nd.file;
+    if (std::string(nd.file).find("thick-rods") != std::string::npos) EXPECT_GT(seen[static_cast<std::size_t>(Rejection::Collision)], 100);
+    if (std::string(nd.file).find("ball-links") != std::string::npos)
+      EXPECT_GT(seen[static_cast<std::size_t>(Rejection::CrankJointCone)], 100);
   }
 }
 

@@ -251,5 +251,17 @@ TEST(Cli, ASupplyVoltageNoCandidateHasExitsTwoListingTheRatedVoltages) {
       << r.err;
 }
 
+// A colliding pose exits 3 naming the rods (issue 15, item 6).
+TEST(Cli, ACollidingPoseExitsThreeNamingTheRods) {
+  const std::string design = repoPath("tests/data/seed-thick-rods.json");
+  const CliRun r = run({"torque", design, "--pose", "0,0,15,0,0,25", "--json"});
+  EXPECT_EQ(r.code, 3);
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["unreachable"]["reason"], "collision");
+  EXPECT_EQ(j["unreachable"]["leg"], 1);
+  EXPECT_NE(r.err.find("collision: rods 1 and 2 come within 15.48 mm of each other's axis (rod diameter 16 mm)"), std::string::npos) << r.err;
+  EXPECT_EQ(run({"torque", design, "--pose", "0,0,20,0,0,15"}).code, 0);
+}
+
 }  // namespace
 }  // namespace counterpoise

@@ -327,5 +327,88 @@ TEST(Kinematics, ScreenedSingularityMarginDecidesExactlyAsTheSvd) {
   EXPECT_GT(fails, compared / 10);
 }
 
+// The segment distance against brute force: the minimum over a 1001 x 1001 grid of parameters is
+// above the exact minimum by at most the grid's spacing times the segments' lengths; and
+// closed-form cases (crossing, parallel, end to end) to rounding.
+TEST(Collision, SegmentDistanceMatchesBruteForceAndClosedForms) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int k = 0; k < 30; ++k) {
+    const Vec3 p0(u(rng), u(rng), u(rng)), p1(u(rng), u(rng), u(rng)), q0(u(rng), u(rng), u(rng)), q1(u(rng), u(rng), u(rng));
+    const double exact = segmentDistance(p0, p1, q0, q1);
+    double grid = 1e300;
+    for (int i = 0; i <= 1000; ++i)
+      for (int j = 0; j <= 1000; ++j) grid = std::min(grid, (p0 + (p1 - p0) * (i / 1000.0) - q0 - (q1 - q0) * (j / 1000.0)).norm());
+    const double h = ((p1 - p0).norm() + (q1 - q0).norm()) / 1000.0;
+    EXPECT_LE(exact, grid + 1e-15) << k;
+    EXPECT_GE(exact, grid - h) << k;
+  }
+  EXPECT_NEAR(segmentDistance(Vec3(-1, 0, 0), Vec3(1, 0, 0), Vec3(0, -1, 0.3), Vec3(0, 1, 0.3)), 0.3, 1e-15);  // crossing at height 0.3
+  EXPECT_NEAR(segmentDistance(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(0.5, 2, 0), Vec3(3, 2, 0)), 2.0, 1e-15);       // parallel, overlapping
+  EXPECT_NEAR(segmentDistance(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(4, 0, 0), Vec3(5, 0, 0)), 3.0, 1e-15);         // collinear, apart
+  EXPECT_NEAR(segmentDistance(Vec3(0, 0, 0), Vec3(1, 0, 0), Vec3(2, 1, 0), Vec3(2, 3, 0)), std::sqrt(2.0), 1e-15);  // end to end
+  EXPECT_NEAR(segmentDistance(Vec3(1, 1, 1), Vec3(1, 1, 1), Vec3(0, 0, 0), Vec3(2, 0, 0)), std::sqrt(2.0), 1e-15);  // a point
+}
+
+// The collision rule on poses against a brute-force distance between sampled points of the rods
+// and cranks (positions from the spec and the solved crank angles): where the sampled minimum is
+// clearly below the limit the pose is rejected for collision, clearly above it is not.
+TEST(Collision, TheRuleAgreesWithBruteForceDistancesOnPoses) {
+  const DesignSpec spec = loadDesignFile(test::repoPath("tests/data/seed-thick-rods.json"));
+  DesignSpec free_spec = spec;
+  free_spec.rod.diameter_m.reset();
+  free_spec.crank.width_m.reset();
+  const Platform m = buildPlatform(spec), f = buildPlatform(free_spec);
+  const double rod_d = *spec.rod.diameter_m, lim_rc = 0.5 * (*spec.rod.diameter_m + *spec.crank.width_m);
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> u(-1, 1);
+  int collide = 0, clear = 0;
+  for (int k = 0; k < 3000; ++k) {
+    const Pose pose = poseFromOffset(m, Vec3(u(rng), u(rng), u(rng)) * 0.04, Vec3(u(rng), u(rng), u(rng)) * 0.25);
+    PoseData d;
+    if (!inverseKinematics(f, pose, d).ok()) continue;
+    std::array<std::vector<Vec3>, kLegs> rod, crank;
+    for (int i = 0; i < kLegs; ++i) {
+      const BaseLegSpec& b = spec.base[static_cast<std::size_t>(i)];
+      const double t = d.legs[static_cast<std::size_t>(i)].theta_rad();
+      const Vec3 tip = b.p_BO_B + spec.crank.length_m * (std::cos(t) * b.crank_zero_B + std::sin(t) * b.axis_B.cross(b.crank_zero_B));
+      const Vec3 S = pose.p_BP_B + pose.R_BP * spec.platform.p_PS_P[static_cast<std::size_t>(i)];
+      for (int s = 0; s <= 200; ++s) {
+        rod[static_cast<std::size_t>(i)].push_back(tip + (S - tip) * (s / 200.0));
+        crank[static_cast<std::size_t>(i)].push_back(b.p_BO_B + (tip - b.p_BO_B) * (s / 200.0));
+      }
+    }
+    // Sampled minimum over-reads the exact one by at most half a sample spacing of each segment.
+    double margin = 0, worst = 1e300;  // worst: the smallest (distance - limit)
+    for (int i = 0; i < kLegs; ++i)
+      for (int j = 0; j < kLegs; ++j) {
+        if (i == j) continue;
+        auto minDist = [](const std::vector<Vec3>& a, const std::vector<Vec3>& b) {
+          double best = 1e300;
+          for (const Vec3& x : a)
+            for (const Vec3& y : b) best = std::min(best, (x - y).norm());
+          return best;
+        };
+        if (j > i) worst = std::min(worst, minDist(rod[static_cast<std::size_t>(i)], rod[static_cast<std::size_t>(j)]) - rod_d);
+        worst = std::min(worst, minDist(rod[static_cast<std::size_t>(i)], crank[static_cast<std::size_t>(j)]) - lim_rc);
+        margin = std::max(margin, 0.5 * ((rod[static_cast<std::size_t>(i)].back() - rod[static_cast<std::size_t>(i)].front()).norm() +
+                                         (rod[static_cast<std::size_t>(j)].back() - rod[static_cast<std::size_t>(j)].front()).norm()) / 200.0);
+      }
+    PoseData dm;
+    const PoseVerdict v = classifyPose(m, pose, dm);
+    const bool rejected_for_collision = !v.reachable && v.reason == Rejection::Collision;
+    if (worst < -margin) {
+      EXPECT_TRUE(rejected_for_collision) << "pose " << k << " sampled clearance " << worst;
+      ++collide;
+    } else if (worst > 0) {
+      EXPECT_FALSE(rejected_for_collision) << "pose " << k << " sampled clearance " << worst;
+      ++clear;
+    }
+    if (k > 600 && collide > 20 && clear > 20) break;  // enough of both (the brute force is slow)
+  }
+  EXPECT_GT(collide, 20);
+  EXPECT_GT(clear, 20);
+}
+
 }  // namespace
 }  // namespace counterpoise

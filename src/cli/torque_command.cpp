@@ -143,6 +143,19 @@ int runTorque(const TorqueOptions& o, std::ostream& out, std::ostream& err) {
     err << o.design_path << ": pose unreachable: " << msg << "\n";
     return kExitUnreachable;
   }
+  if (const CollisionHit hit = findCollision(platform, data); hit.hit) {
+    const std::string msg = describePose(platform, pose).message;
+    if (o.json) {
+      Json j;
+      j["design"] = platform.name;
+      j["model"] = toString(model);
+      j["reachable"] = false;
+      j["unreachable"] = {{"leg", hit.leg + 1}, {"reason", "collision"}, {"message", msg}};
+      out << j.dump(2) << "\n";
+    }
+    err << o.design_path << ": pose unreachable: " << msg << "\n";
+    return kExitUnreachable;
+  }
   const StateSpec s = stateFromPose(platform, data, pose, load);
   Vec6 tau, rod;
   if (model == TorqueModel::Exact)

@@ -109,8 +109,9 @@ void readBase(const Cursor& root, const Units& u, DesignSpec& d) {
 
 void readCrank(const Cursor& root, const Units& u, DesignSpec& d) {
   const Cursor c = root.at("crank");
-  c.allowOnlyKeys({"length", "mass_kg", "com_distance", "inertia_about_axis_kgm2", "angle_limits"});
+  c.allowOnlyKeys({"length", "mass_kg", "com_distance", "inertia_about_axis_kgm2", "angle_limits", "width"});
   CrankSpec& k = d.crank;
+  if (c.has("width")) k.width_m = c.at("width").positive(u.length_m);
   k.length_m = c.at("length").positive(u.length_m);
   k.mass_kg = c.at("mass_kg").nonNegative();
   k.com_distance_m = c.at("com_distance").number(u.length_m);
@@ -132,7 +133,8 @@ void readCrank(const Cursor& root, const Units& u, DesignSpec& d) {
 
 void readRod(const Cursor& root, const Units& u, DesignSpec& d) {
   const Cursor r = root.at("rod");
-  r.allowOnlyKeys({"length", "mass_kg", "com_fraction"});
+  r.allowOnlyKeys({"length", "mass_kg", "com_fraction", "diameter"});
+  if (r.has("diameter")) d.rod.diameter_m = r.at("diameter").positive(u.length_m);
   const Cursor len = r.at("length");
   if (len.isArray()) {
     len.arraySize(kLegs, kLegs);

@@ -110,6 +110,27 @@ CP_FLATTEN void inverseKinematicsBatch(const Platform& m, const PoseBatch& b, Ba
     d.verdict = fail.select(code[i] - 1, d.verdict);  // LegCode - 1 == Rejection
     d.leg = fail.select(LaneInts::Constant(i), d.leg);
   }
+  // The collision rule, lane by lane on the solved legs (the scalar path's order: after the legs,
+  // before the singularity margin).
+  if (m.check_rod_rod || m.check_rod_crank)
+    for (int lane = 0; lane < b.count; ++lane) {
+      if (d.verdict(lane) >= 0) continue;
+      std::array<Vec3, kLegs> O, C, S;
+      for (int i = 0; i < kLegs; ++i) {
+        const LegLanes& g = d.legs[static_cast<std::size_t>(i)];
+        const LegModel& L = m.legs[static_cast<std::size_t>(i)];
+        O[static_cast<std::size_t>(i)] = L.p_BO_B;
+        for (int r = 0; r < 3; ++r) {
+          C[static_cast<std::size_t>(i)](r) = L.p_BO_B(r) + m.crank_length_m * g.e[r](lane);
+          S[static_cast<std::size_t>(i)](r) = b.p[r](lane) + g.q[r](lane);
+        }
+      }
+      const CollisionHit h = findCollision(m, O, C, S);
+      if (h.hit) {
+        d.verdict(lane) = static_cast<int>(Rejection::Collision);
+        d.leg(lane) = h.leg;
+      }
+    }
 
   // The dimensionless inverse Jacobian M, row i = [rhat / t, (q x rhat) / (t L_c)], t = rhat . de,
   // i.e. [r, (q x r) / L_c] / (r . de): no square root needed.

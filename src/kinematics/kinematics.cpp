@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "counterpoise/design/errors.hpp"
+#include "counterpoise/kinematics/reachability.hpp"
 
 namespace counterpoise {
 
@@ -358,6 +359,12 @@ Platform buildPlatform(const DesignSpec& spec) {
     if (hs.reason == LegFailure::CrankJointCone || hs.reason == LegFailure::PlatformJointCone)
       throw InputError(spec.source_file, hs.reason == LegFailure::CrankJointCone ? "/joint_cone_limits/crank_joint_half_angle" : "/joint_cone_limits/platform_joint_half_angle",
                        "the home pose is outside a joint's limit: " + hs.message(m));
+  }
+  if (m.check_rod_rod || m.check_rod_crank) {
+    const CollisionHit h = findCollision(m, data);
+    if (h.hit)
+      throw InputError(spec.source_file, spec.rod.diameter_m ? "/rod/diameter" : "/crank/width",
+                       "the home pose collides: " + describePose(m, m.home).message);
   }
   if (!(jacobianConditioning(m, data).condition_number < 1e8))
     throw InputError(spec.source_file, "/home", "the home pose is singular: the rods cannot hold the platform there");

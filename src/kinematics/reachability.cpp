@@ -1,6 +1,7 @@
 #include "counterpoise/kinematics/reachability.hpp"
 
 #include <Eigen/Cholesky>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -13,6 +14,7 @@ const char* toString(Rejection r) {
     case Rejection::CrankJointCone: return "crank_joint_cone";
     case Rejection::PlatformJointCone: return "platform_joint_cone";
     case Rejection::NearSingular: return "near_singular";
+    case Rejection::Collision: return "collision";
   }
   return "unknown";
 }
@@ -80,6 +82,64 @@ bool withinSingularityMarginExact(const Platform& m, const PoseData& data) {
   return true;
 }
 
+double segmentDistance(const Vec3& p0, const Vec3& p1, const Vec3& q0, const Vec3& q1) {
+  const Vec3 d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0, t = 0;
+  if (a <= 1e-300 && e <= 1e-300) return r.norm();
+  if (a <= 1e-300) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-300) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), den = a * e - b * b;
+      s = den > 0 ? std::clamp((b * f - c * e) / den, 0.0, 1.0) : 0.0;  // parallel: any s, take 0
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return (p0 + s * d1 - (q0 + t * d2)).norm();
+}
+
+CollisionHit findCollision(const Platform& m, const std::array<Vec3, kLegs>& O, const std::array<Vec3, kLegs>& C,
+                           const std::array<Vec3, kLegs>& S) {
+  CollisionHit h;
+  if (m.check_rod_rod)
+    for (int i = 0; i < kLegs; ++i)
+      for (int k = i + 1; k < kLegs; ++k) {
+        const double dist = segmentDistance(C[static_cast<std::size_t>(i)], S[static_cast<std::size_t>(i)], C[static_cast<std::size_t>(k)], S[static_cast<std::size_t>(k)]);
+        if (dist < m.rod_diameter_m) return {true, false, i, k, dist, m.rod_diameter_m};
+      }
+  if (m.check_rod_crank) {
+    const double lim = 0.5 * (m.rod_diameter_m + m.crank_width_m);
+    for (int i = 0; i < kLegs; ++i)
+      for (int j = 0; j < kLegs; ++j) {
+        if (j == i) continue;
+        const double dist = segmentDistance(C[static_cast<std::size_t>(i)], S[static_cast<std::size_t>(i)], O[static_cast<std::size_t>(j)], C[static_cast<std::size_t>(j)]);
+        if (dist < lim) return {true, true, i, j, dist, lim};
+      }
+  }
+  return h;
+}
+
+CollisionHit findCollision(const Platform& m, const PoseData& data) {
+  std::array<Vec3, kLegs> O, C, S;
+  for (int i = 0; i < kLegs; ++i) {
+    O[static_cast<std::size_t>(i)] = m.legs[static_cast<std::size_t>(i)].p_BO_B;
+    C[static_cast<std::size_t>(i)] = data.legs[static_cast<std::size_t>(i)].p_BC_B;
+    S[static_cast<std::size_t>(i)] = data.legs[static_cast<std::size_t>(i)].p_BS_B;
+  }
+  return findCollision(m, O, C, S);
+}
+
 PoseVerdict classifyPose(const Platform& m, const Pose& pose, PoseData& data) {
   PoseVerdict v;
   const IkStatus st = inverseKinematics(m, pose, data);
@@ -87,6 +147,14 @@ PoseVerdict classifyPose(const Platform& m, const Pose& pose, PoseData& data) {
     v.reason = fromLegFailure(st.reason);
     v.leg = st.leg;
     return v;
+  }
+  if (m.check_rod_rod || m.check_rod_crank) {
+    const CollisionHit h = findCollision(m, data);
+    if (h.hit) {
+      v.reason = Rejection::Collision;
+      v.leg = h.leg;
+      return v;
+    }
   }
   if (!withinSingularityMargin(m, data)) {
     v.reason = Rejection::NearSingular;
@@ -116,6 +184,17 @@ PoseVerdict describePose(const Platform& m, const Pose& pose) {
                     c.condition_number, m.margin.max_condition_number,
                     m.margin.from_design ? "" : ", the default when the design gives no singularity_margin",
                     c.min_singular_value);
+    v.message = buf;
+  } else if (v.reason == Rejection::Collision) {
+    const CollisionHit h = findCollision(m, d);
+    const double L = m.units.length_m;
+    char buf[320];
+    if (h.with_crank)
+      std::snprintf(buf, sizeof buf, "collision: rod %d passes %.4g %s from the axis of crank %d (rod radius plus crank half-width %.4g %s)", h.leg + 1,
+                    h.distance_m / L, m.units.length_name.c_str(), h.other + 1, h.limit_m / L, m.units.length_name.c_str());
+    else
+      std::snprintf(buf, sizeof buf, "collision: rods %d and %d come within %.4g %s of each other's axis (rod diameter %.4g %s)", h.leg + 1, h.other + 1,
+                    h.distance_m / L, m.units.length_name.c_str(), h.limit_m / L, m.units.length_name.c_str());
     v.message = buf;
   } else {
     v.message = inverseKinematics(m, pose, d).message(m);

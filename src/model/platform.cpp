@@ -71,6 +71,10 @@ Platform assemblePlatform(const DesignSpec& spec) {
     c.body_com_P = c.body_mass_kg > 0 ? Vec3(body_first / c.body_mass_kg) : Vec3::Zero();
     m.loads.push_back(c);
   }
+  m.rod_diameter_m = spec.rod.diameter_m.value_or(0.0);
+  m.crank_width_m = spec.crank.width_m.value_or(0.0);
+  m.check_rod_rod = spec.rod.diameter_m.has_value();
+  m.check_rod_crank = spec.rod.diameter_m.has_value() || spec.crank.width_m.has_value();
   m.cone_pin_crank = spec.cones.crank_joint.pin;
   m.cone_pin_platform = spec.cones.platform_joint.pin;
   if (spec.cones.crank_joint_rad)

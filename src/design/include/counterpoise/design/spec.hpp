@@ -33,12 +33,14 @@ struct CrankSpec {
   double com_distance_m = 0;            // along the crank, from the axis
   double inertia_about_axis_kgm2 = 0;   // about the motor axis (not about the centre of mass)
   double min_angle_rad = 0, max_angle_rad = 0;
+  std::optional<double> width_m;         // for the collision rule (the crank as a capsule); empty = not checked
 };
 
 struct RodSpec {
   std::array<double, kLegs> length_m{};  // sphere centre to sphere centre
   double mass_kg = 0;
   double com_fraction = 0.5;             // from the crank end
+  std::optional<double> diameter_m;      // for the collision rule; empty = not checked
 };
 
 struct PayloadSpec {

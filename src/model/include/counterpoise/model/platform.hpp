@@ -84,6 +84,11 @@ struct Platform {
   // +s and -s: cone_cos_* = -sin(alpha), and the check runs with the axis and with its negative.
   bool cone_pin_crank = false;
   bool cone_pin_platform = false;
+  // The collision rule (docs/workspace.md section 2.2): rods and cranks as capsules. Rod-rod
+  // when the rod diameter is given; rod-crank (each rod against the other legs' cranks) when
+  // either the rod diameter or the crank width is.
+  double rod_diameter_m = 0, crank_width_m = 0;
+  bool check_rod_rod = false, check_rod_crank = false;
   Pose home;
   double branch_sign = 1;        // +1 positive branch, -1 negative
   double characteristic_length_m;  // mean |p_PS_P|, turns rotation into length in the Jacobian
