@@ -159,6 +159,20 @@ std::string exportMjcf(const Platform& m, const Pose& pose, const PoseData& d, c
 
 namespace {
 
+// Spring preloads as constant tendon forces: the actuators after the 6 servos and the 6 motors,
+// in the export's order (extension springs by leg, then the central spring). An extension
+// spring's initial tension pulls (negative); a gas spring pushes, a central extension spring pulls.
+void setSpringPreloads(const CompensationInUse& comp, mjData* data) {
+  int a = 2 * kLegs;
+  if (comp.model && comp.model->strategy().extension)
+    for (int i = 0; i < kLegs; ++i, ++a)
+      data->ctrl[a] = -comp.params->extension[static_cast<std::size_t>(comp.model->setOfLeg(i))].initial_tension_N;
+  if (comp.model && comp.model->strategy().central) {
+    const double p0 = comp.params->central->preload_N;
+    data->ctrl[a] = comp.model->central()->kind == CentralKind::GasSpring ? p0 : -p0;
+  }
+}
+
 struct Loaded {
   mjModel* m = nullptr;
   std::string error;
@@ -229,18 +243,7 @@ VerifyPose verifyPose(const Platform& pm, const std::string& label, const Pose& 
     m->actuator_gainprm[i * mjNGAIN] = kp;
     m->actuator_biasprm[i * mjNBIAS + 1] = -kp;
   }
-  // Spring preloads as constant tendon forces (actuators after the 6 servos and 6 motors).
-  auto setPreloads = [&]() {
-    int a = 2 * kLegs;
-    if (comp.model && comp.model->strategy().extension)
-      for (int i = 0; i < kLegs; ++i, ++a)
-        data->ctrl[a] = -comp.params->extension[static_cast<std::size_t>(comp.model->setOfLeg(i))].initial_tension_N;  // pulls
-    if (comp.model && comp.model->strategy().central) {
-      const double p0 = comp.params->central->preload_N;
-      data->ctrl[a] = comp.model->central()->kind == CentralKind::GasSpring ? p0 : -p0;
-    }
-  };
-  setPreloads();
+  setSpringPreloads(comp, data);
   // Viscous damping on every other degree of freedom, near critical for its own inertia, so the
   // mechanism comes to rest quickly; at rest it changes nothing.
 
@@ -288,7 +291,7 @@ VerifyPose verifyPose(const Platform& pm, const std::string& label, const Pose& 
     m->dof_damping[m->jnt_dofadr[hinge[i]]] = 0;
     data->ctrl[kLegs + i] = tau0(i);
   }
-  setPreloads();
+  setSpringPreloads(comp, data);
   const int platform_q = m->jnt_qposadr[mj_name2id(m, mjOBJ_JOINT, "platform_free")];
   const Vec3 p0(data->qpos[platform_q], data->qpos[platform_q + 1], data->qpos[platform_q + 2]);
   const Eigen::Quaterniond q0(data->qpos[platform_q + 3], data->qpos[platform_q + 4], data->qpos[platform_q + 5], data->qpos[platform_q + 6]);
@@ -333,15 +336,7 @@ MotionVerify verifyMotion(const Platform& pm, const DynamicsModel& dm, const Mot
     m->actuator_gainprm[i * mjNGAIN] = 0;  // the position servos are off: the PD is in the torque command
     m->actuator_biasprm[i * mjNBIAS + 1] = 0;
   }
-  // Spring preloads, as in verifyPose.
-  {
-    int a = 2 * kLegs;
-    if (comp.model && comp.model->strategy().extension)
-      for (int i = 0; i < kLegs; ++i, ++a)
-        data->ctrl[a] = -comp.params->extension[static_cast<std::size_t>(comp.model->setOfLeg(i))].initial_tension_N;
-    if (comp.model && comp.model->strategy().central)
-      data->ctrl[a] = comp.model->central()->kind == CentralKind::GasSpring ? comp.params->central->preload_N : -comp.params->central->preload_N;
-  }
+  setSpringPreloads(comp, data);
   // Initial velocities from the motion (the export puts every body frame parallel to B at t = 0,
   // the platform's at R_BP): cranks theta' about their axes; each rod's angular velocity
   // u x u' (no spin) relative to its crank; the platform's linear velocity of its origin in B and
