@@ -78,9 +78,12 @@ TEST(Batch, VerdictsAndTorquesEqualTheScalarPath) {
     EXPECT_GT(compared, 1000) << nd.file;
     EXPECT_GT(seen[static_cast<std::size_t>(Rejection::RodCannotReach)] + seen[static_cast<std::size_t>(Rejection::CrankLimit)], 100)
         << nd.file;
-    if (std::string(nd.file).find("thick-rods") != std::string::npos) EXPECT_GT(seen[static_cast<std::size_t>(Rejection::Collision)], 100);
-    if (std::string(nd.file).find("ball-links") != std::string::npos)
+    if (std::string(nd.file).find("thick-rods") != std::string::npos) {
+      EXPECT_GT(seen[static_cast<std::size_t>(Rejection::Collision)], 100);
+    }
+    if (std::string(nd.file).find("ball-links") != std::string::npos) {
       EXPECT_GT(seen[static_cast<std::size_t>(Rejection::CrankJointCone)], 100);
+    }
   }
 }
 

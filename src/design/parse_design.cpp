@@ -754,6 +754,42 @@ double envelopeTorqueAt(const std::vector<EnvelopePoint>& env, double speed_rad_
   return 0.0;
 }
 
+std::vector<TorsionPart> parseTorsionPartsList(const std::string& text, const std::string& file_label) {
+  const detail::Json j = detail::parseJsonWithPaths(text, file_label);
+  const Cursor root(j, "", file_label);
+  root.requireObject();
+  root.allowOnlyKeys({"$schema", "format", "kind", "description", "parts"});
+  root.at("format").oneOf({"counterpoise-parts/1"});
+  root.at("kind").oneOf({"torsion_spring"});
+  const Cursor ps = root.at("parts");
+  const std::size_t n = ps.arraySize(1, 100000);
+  std::vector<TorsionPart> out;
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Cursor c = ps.at(i);
+    c.allowOnlyKeys({"id", "manufacturer", "part_number", "made_to_order", "material", "wire_diameter_mm", "outer_diameter_mm", "leg_length_mm", "wind",
+                     "rate_Nmm_per_deg", "max_deflection_deg", "max_torque_Nmm", "rate_tolerance_percent", "source", "mean_diameter_mm",
+                     "active_coils", "youngs_modulus_GPa"});
+    TorsionPart p;
+    p.id = c.at("id").string();
+    if (!ids.insert(p.id).second) c.at("id").fail("expected a unique id; \"" + p.id + "\" repeats");
+    p.manufacturer = c.at("manufacturer").string();
+    p.made_to_order = c.at("made_to_order").boolean();
+    if (!c.at("part_number").raw().is_null()) p.part_number = c.at("part_number").string();
+    if (!p.made_to_order && p.part_number.empty()) c.at("part_number").fail("expected a part number for a catalogue entry (made_to_order false)");
+    p.rate_Nm_per_rad = c.at("rate_Nmm_per_deg").positive(1e-3 * 180 / M_PI);
+    p.max_deflection_rad = c.at("max_deflection_deg").positive(M_PI / 180);
+    p.max_torque_Nm = c.at("max_torque_Nmm").positive(1e-3);
+    if (!c.at("wire_diameter_mm").raw().is_null()) p.wire_diameter_m = c.at("wire_diameter_mm").positive(1e-3);
+    if (!c.at("outer_diameter_mm").raw().is_null()) p.outer_diameter_m = c.at("outer_diameter_mm").positive(1e-3);
+    if (!c.at("leg_length_mm").raw().is_null()) p.leg_length_m = c.at("leg_length_mm").positive(1e-3);
+    p.source = c.at("source").string();
+    if (p.source.empty()) c.at("source").fail("expected the source of the figures");
+    out.push_back(p);
+  }
+  return out;
+}
+
 std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::string& file_label) {
   const detail::Json j = detail::parseJsonWithPaths(text, file_label);
   const Cursor root(j, "", file_label);

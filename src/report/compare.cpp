@@ -301,6 +301,7 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     });
   }
   const double I_dec = decoupledCrankInertia(m);
+  const std::vector<TorsionPart> torsion_parts = builtinTorsionParts();
   DutyCycleTrace cycle;
   if (cmp.sized) {
     if (options.progress) options.progress("duty cycle", 0, 1);
@@ -319,6 +320,11 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     StrategyRun run;
     run.result = results[k];
     fillRun(run, m, spec, training, I_dec, cmp, catalogue, cycle);
+    if (run.result.summary.IsSolutionUsable() && run.result.strategy.torsion &&
+        std::find(run.result.not_needed.begin(), run.result.not_needed.end(), ElementKind::Torsion) == run.result.not_needed.end()) {
+      const CompensationModel model(m, spec, run.result.strategy);
+      run.torsion_part = chooseTorsionPart(m, model, run.result.params, {&training, &ctx.validation(0), &ctx.validation(1)}, torsion_parts);
+    }
     cmp.runs.push_back(run);
   }
   // Best: among usable runs within kSimplerMargin (3 %) of the lowest worst case, the one with the
@@ -356,6 +362,19 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   if (options.progress) options.progress("models", 0, 1);
   cmp.models = compareModels(m, training);
   return cmp;
+}
+
+std::string torsionPartLine(const DesignSpec& spec, const StrategyRun& r) {
+  const TorsionChoice& t = r.torsion_part;
+  const std::string s = r.result.strategy.name();
+  if (!t.evaluated) return "no catalogue torsion spring for " + s + ": " + t.note;
+  const double w = t.sampled_worst_case_Nm, wi = t.ideal_sampled_worst_case_Nm;
+  return fmt::format("catalogue torsion spring for {}: {} ({}), k = {:.4g} N m/rad, neutral at {:.4g} {}, {:.0f} % of its deflection used; "
+                     "worst case {:.4g} N m over the training and validation samples, against {:.4g} N m for the ideal spring there ({:+.1f} %; "
+                     "{} nearest parts tried, {} fit the swing; sampled only, no peak search)",
+                     s, t.id, t.made_to_order ? "made to order" : t.manufacturer + " " + t.part_number, t.rate_Nm_per_rad,
+                     t.neutral_angle_rad / spec.units.angle_rad, spec.units.angle_name, 100 * t.deflection_used, w, wi, wi > 0 ? 100 * (w / wi - 1) : 0.0,
+                     t.candidates, t.feasible);
 }
 
 std::string motorWithVoltage(const std::string& name, double voltage_V) {

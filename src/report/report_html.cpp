@@ -379,6 +379,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
                    1e3 * best.result.peak_worst_case_Nm, best.result.reductionPercent(), 1e3 * best.result.peak_uncompensated_worst_case_Nm);
   h += "<div>Parts:</div><ul>";
   for (const auto& p : best.parts) h += "<li>" + esc(p) + "</li>";
+  if (best.torsion_part.evaluated || !best.torsion_part.note.empty()) h += "<li>" + esc(torsionPartLine(*in.spec, best)) + "</li>";
   h += "</ul>";
   if (c.sized && c.cycle_ok)
     h += "<div class=\"big\">Motor: " +

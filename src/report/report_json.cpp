@@ -129,6 +129,23 @@ std::string compareJson(const ReportInputs& in) {
                               {"push_force_min_N", r.springs.central_force_min_N}, {"push_force_max_N", r.springs.central_force_max_N}};
     o["springs"] = sp;
     o["parts"] = r.parts;
+    if (r.result.strategy.torsion) {
+      const TorsionChoice& t = r.torsion_part;
+      o["torsion_part"] = {{"evaluated", t.evaluated},
+                           {"id", t.evaluated ? OJson(t.id) : OJson(nullptr)},
+                           {"manufacturer", t.evaluated ? OJson(t.manufacturer) : OJson(nullptr)},
+                           {"part_number", t.evaluated && !t.part_number.empty() ? OJson(t.part_number) : OJson(nullptr)},
+                           {"made_to_order", t.made_to_order},
+                           {"rate_Nm_per_rad", t.rate_Nm_per_rad},
+                           {"neutral_angle_rad", t.neutral_angle_rad},
+                           {"max_deflection_rad", t.max_deflection_rad},
+                           {"deflection_used", t.deflection_used},
+                           {"sampled_worst_case_Nm", t.sampled_worst_case_Nm},
+                           {"ideal_sampled_worst_case_Nm", t.ideal_sampled_worst_case_Nm},
+                           {"candidates", t.candidates},
+                           {"feasible", t.feasible},
+                           {"note", t.note}};
+    }
     if (c.sized) {
       o["sizing"] = {{"peak_holding_torque_Nm", r.result.peak_worst_case_Nm},
                      {"rms_torque_most_loaded_motor_Nm", r.rms_per_motor_Nm.maxCoeff()},
@@ -213,6 +230,7 @@ std::string compareMarkdown(const ReportInputs& in) {
                    best.result.peak_uncompensated_worst_case_Nm);
   s += "Parts:\n\n";
   for (const auto& p : best.parts) s += "- " + p + "\n";
+  if (best.torsion_part.evaluated || !best.torsion_part.note.empty()) s += "- " + torsionPartLine(*in.spec, best) + "\n";
   if (c.sized && c.cycle_ok)
     s += "\nMotor, on the " + c.cycle_name + ": " +
          (best.duty.fits ? fmt::format("**{}** (the motion raises the torque {:.1f} % over the worst holding torque; it uses {:.0f} % of its peak and {:.0f} % of its continuous envelope)",
@@ -310,6 +328,8 @@ std::string compareText(const ReportInputs& in) {
   const StrategyRun& best = c.runs[static_cast<std::size_t>(c.best)];
   s += "best: " + best.result.strategy.name() + "\n";
   for (const auto& p : best.parts) s += "  " + p + "\n";
+  for (const StrategyRun& r : c.runs)
+    if (!r.torsion_part.note.empty() || r.torsion_part.evaluated) s += "  " + torsionPartLine(*in.spec, r) + "\n";
   if (c.sized && !best.motor.fits) s += "  motor: " + best.motor.reason + "\n";
   s += "seed-fda vs exact, max |difference| per motor [N m]:";
   for (int i = 0; i < 6; ++i) s += fmt::format(" {:.3g}", c.models.max_abs_error_Nm(i));

@@ -326,6 +326,17 @@ struct MotorEntry {
   std::optional<double> reflectedInertiaKgm2() const;
 };
 
+// One torsion spring from a parts list (designs/parts/torsion-springs.json, counterpoise-parts/1), SI.
+struct TorsionPart {
+  std::string id, manufacturer, part_number;  // part_number empty when made to order
+  bool made_to_order = false;
+  double rate_Nm_per_rad = 0;
+  double max_deflection_rad = 0;  // the listed deflection (catalogue) or the stress limit (made to order)
+  double max_torque_Nm = 0;
+  double wire_diameter_m = 0, outer_diameter_m = 0, leg_length_m = 0;  // 0 when the source does not state it
+  std::string source;
+};
+
 struct DesignSpec {
   std::string source_file;   // as given on the command line
   std::string name;

@@ -7,6 +7,7 @@
 
 #include "counterpoise/optimisation/optimise.hpp"
 #include "counterpoise/report/duty_cycle.hpp"
+#include "counterpoise/report/parts.hpp"
 
 namespace counterpoise {
 
@@ -40,6 +41,7 @@ struct StrategyRun {
   double dynamic_torque_Nm = 0;     // crank_inertia * required acceleration
   MotorChoice motor;                // on the holding torque plus the Eq. 8 estimate (for comparison)
   DutyCycleChoice duty;             // on the default duty cycle (the recommendation when evaluated)
+  TorsionChoice torsion_part;       // a real torsion spring for the optimum (parts.hpp), when it has one
   CycleSeries cycle;                // the cycle thinned for the report's charts
 };
 
@@ -115,6 +117,8 @@ Comparison compareStrategies(const Platform& platform, const DesignSpec& spec, c
 // The motor a table shows for a run: on the duty cycle when the comparison has one, else on the
 // holding torque plus the Eq. 8 estimate; "solver failed: not sized" for an unusable run.
 std::string motorLabel(const Comparison& c, const StrategyRun& r);
+// One line on a run's real torsion spring (or why there is none), in the design's units.
+std::string torsionPartLine(const DesignSpec& spec, const StrategyRun& run);
 // "NAME (6 V)": a motor with the supply voltage of the rating it was sized on.
 std::string motorWithVoltage(const std::string& name, double voltage_V);
 // What the cycle sized on is, in one sentence (the report's duty-cycle section).
