@@ -94,7 +94,7 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
   } else {
     motion = makeDutyCycle(platform, spec, o.duty_cycle ? *o.duty_cycle : sizingDutyCycleNames(spec).front(), notes);
   }
-  const std::string what = o.trajectory ? *o.trajectory : motion->name() == "default" ? std::string("default duty cycle") : "duty cycle " + motion->name();
+  const std::string what = o.trajectory ? *o.trajectory : dutyCycleLabel(motion->name());
   notes.push_back("motor rotor inertia is not included (the design names no motor); add it as crank inertia about the axis if known");
 
   int load_lo = 0, load_hi = static_cast<int>(platform.loads.size());

@@ -92,7 +92,7 @@ int runVerifyMotion(const VerifyOptions& o, std::ostream& out, std::ostream& err
   progress.update(0, 1);
   const MotionVerify r = verifyMotion(platform, dm, *motion, ins.use(), load, o.motion_tolerance, o.crank_mass_factor);
   progress.finish();
-  const std::string what = o.trajectory ? *o.trajectory : motion->name() == "default" ? std::string("default duty cycle") : "duty cycle " + motion->name();
+  const std::string what = o.trajectory ? *o.trajectory : dutyCycleLabel(motion->name());
   if (o.json) {
     nlohmann::ordered_json j;
     j["design"] = platform.name;

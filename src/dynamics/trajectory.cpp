@@ -277,6 +277,8 @@ std::unique_ptr<Motion> makeDutyCycle(const Platform& platform, const DesignSpec
                        " (the design has " + known + ")");
 }
 
+std::string dutyCycleLabel(const std::string& name) { return name == "default" ? std::string("default duty cycle") : "duty cycle " + name; }
+
 std::vector<std::string> sizingDutyCycleNames(const DesignSpec& spec) {
   std::vector<std::string> names;
   if (spec.motors)

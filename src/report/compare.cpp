@@ -310,7 +310,6 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     cmp.cycle_message = cycle.message;
     cmp.cycle_name = cycle.name;
     cmp.cycle_segments = cycle.segment_names;
-    cmp.cycle_is_default = cycle.name == "default duty cycle";
     cmp.cycle_duration_s = cycle.duration_s;
     cmp.cycle_rate_Hz = cycle.rate_Hz;
     cmp.cycle_steps = static_cast<long long>(cycle.states.size());
@@ -382,7 +381,7 @@ std::string motorWithVoltage(const std::string& name, double voltage_V) {
 }
 
 std::string cycleDescription(const Comparison& c) {
-  if (c.cycle_is_default) return "Each coordinate in turn to its workspace limits and back at the required crank speed or acceleration";
+  if (c.cycle_segments == std::vector<std::string>{"default"}) return "Each coordinate in turn to its workspace limits and back at the required crank speed or acceleration";
   return "The design's own motions (motors.duty_cycles), one after another; each is held to the continuous envelope by its own RMS";
 }
 

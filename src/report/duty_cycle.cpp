@@ -16,7 +16,7 @@ DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec,
   const std::vector<std::string> names = sizingDutyCycleNames(spec);
   const bool is_default = names.size() == 1 && names[0] == "default";
   if (is_default) {
-    tr.name = "default duty cycle";
+    tr.name = dutyCycleLabel("default");
   } else {
     tr.name = names.size() == 1 ? "duty cycle " : "duty cycles ";
     for (std::size_t k = 0; k < names.size(); ++k) tr.name += (k ? ", " : "") + names[k];
@@ -44,7 +44,7 @@ DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec,
       for (int l = 0; l < loads; ++l) {
         const DynamicsStatus st = inverseDynamics(dm, nullptr, nullptr, l, s, d);
         if (!st.ok()) {
-          tr.message = fmt::format("the {} leaves the reachable set at t = {:.4g} s{}", is_default ? "default duty cycle" : "duty cycle " + cycle->name(), t,
+          tr.message = fmt::format("the {} leaves the reachable set at t = {:.4g} s{}", dutyCycleLabel(cycle->name()), t,
                                    st.singular ? " (within the singularity margin)" : ", leg " + std::to_string(st.ik.leg + 1));
           return tr;
         }

@@ -109,6 +109,9 @@ class NamedDutyCycle : public Motion {
 std::unique_ptr<Motion> makeDutyCycle(const Platform& platform, const DesignSpec& spec, const std::string& name,
                                       std::vector<std::string>& notes);
 
+// How outputs name a cycle: "default duty cycle" for "default", else "duty cycle NAME".
+std::string dutyCycleLabel(const std::string& name);
+
 // The cycles `compare` and `report` size on: every named cycle, or the default one when the
 // design names none.
 std::vector<std::string> sizingDutyCycleNames(const DesignSpec& spec);

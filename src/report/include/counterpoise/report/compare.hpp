@@ -81,7 +81,6 @@ struct Comparison {
   bool cycle_ok = false;
   std::string cycle_message;
   std::string cycle_name = "default duty cycle";  // or "duty cycle NAME" / "duty cycles A, B" (motors.duty_cycles)
-  bool cycle_is_default = true;
   std::vector<std::string> cycle_segments;  // the cycles sized on, in order ("default" for the default one)
   double cycle_duration_s = 0, cycle_rate_Hz = 0;
   long long cycle_steps = 0;
