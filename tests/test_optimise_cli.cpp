@@ -34,7 +34,7 @@ TEST(OptimiseCli, EmittedDesignReproducesTheWorstCaseAtTheWorstPose) {
     const json j = json::parse(r.out);
     EXPECT_EQ(j["strategy"], strategy);
     for (const char* key : {"status", "usable", "seconds", "samples", "validation_samples", "search", "search_spread", "peak_torque_Nm",
-                            "reduction_percent", "parameters", "per_motor_peak_Nm", "added_mass_kg", "added_inertia_kgm2", "limits",
+                            "reduction_percent", "parameters", "per_motor_peak_Nm", "added_mass_kg", "added_inertia_kgm2", "limits", "limit_margins",
                             "worst_pose", "summary"})
       EXPECT_TRUE(j.contains(key)) << key;
     for (const char* key : {"worst_case", "training", "uncompensated_worst_case", "uncompensated_training"})
@@ -133,6 +133,28 @@ TEST(OptimiseCli, VerbosePrintsThePerRoundHistory) {
   EXPECT_NE(r.out.find("round stage"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("search"), std::string::npos) << r.out;
   EXPECT_NE(r.out.find("searches from the two validation sets agree"), std::string::npos) << r.out;
+}
+
+TEST(OptimiseCli, LimitsNameTheAnchorDepthInTheDesignsUnits) {
+  // The seed's central spring stops at the anchor depth's 200 mm bound (docs/optimise.md 5.6).
+  const CliRun j = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "central", "--json", "--quiet"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  const json o = json::parse(j.out);
+  ASSERT_FALSE(o["limits"].empty());
+  const json& top = o["limits"][0];
+  EXPECT_EQ(top["parameter"], "central_spring.anchor_depth");
+  EXPECT_EQ(top["side"], "upper");
+  EXPECT_EQ(top["unit"], "mm");
+  EXPECT_NEAR(top["bound"].get<double>(), 200.0, 1e-9);
+  EXPECT_NEAR(top["relaxed_to"].get<double>(), 220.0, 1e-9);
+  EXPECT_NEAR(top["relaxed_to_si"].get<double>(), 0.220, 1e-12);
+  EXPECT_TRUE(top["solved"].get<bool>());
+  EXPECT_LT(top["change_percent"].get<double>(), -5.0);
+  EXPECT_NEAR(top["relaxed_working_pool_peak_Nm"].get<double>(),
+              top["working_pool_peak_Nm"].get<double>() * (1 + top["change_percent"].get<double>() / 100), 1e-15);
+  const CliRun t = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "central", "--quiet"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("central spring anchor depth: at its upper bound 200 mm; relaxed to 220 mm"), std::string::npos) << t.out;
 }
 
 }  // namespace

@@ -922,5 +922,89 @@ TEST(Optimiser, SummaryTellsHowTheRunEnded) {
   EXPECT_GE(f.peak_worst_case_Nm, f.peak_training_Nm);
 }
 
+// What limits a design (limits.hpp): the seed's central spring sits on its anchor-depth bound.
+// The reported relaxed peak is checked against an independent run of the whole optimiser on a
+// design file whose bound is opened by the same 10 %.
+const BoundLimit* findLimit(const OptimiseResult& r, const std::string& field, bool upper) {
+  for (const BoundLimit& l : r.bound_limits)
+    if (l.field->key == field && l.upper == upper) return &l;
+  return nullptr;
+}
+
+TEST(OptimiserLimits, RelaxedBoundMatchesAFreshOptimisationOfTheRelaxedDesign) {
+  const Case c(seedJson());
+  const OptimiseResult r = c.run("central");
+  ASSERT_TRUE(r.summary.IsSolutionUsable()) << r.summary.message;
+  const BoundLimit* depth = findLimit(r, "anchor_depth", true);
+  ASSERT_NE(depth, nullptr);
+  ASSERT_TRUE(depth->solved) << depth->status;
+  EXPECT_NEAR(depth->bound, 0.200, 1e-15);
+  EXPECT_NEAR(depth->relaxed, 0.220, 1e-15);
+  // The base re-solve is the optimiser's own optimum (same pool with --search none).
+  EXPECT_NEAR(depth->worst_case_Nm, r.peak_training_Nm, 1e-12 * r.peak_training_Nm);
+  // The top limit is the anchor depth, and relaxing it helps.
+  EXPECT_EQ(r.bound_limits.front().field->key, std::string("anchor_depth"));
+  EXPECT_LT(depth->change_percent, -1.0);
+
+  json j = seedJson();
+  j["compensation"]["central_spring"]["anchor_depth"] = {120, 220};
+  const Case relaxed(j);
+  const OptimiseResult rr = relaxed.run("central");
+  ASSERT_TRUE(rr.summary.IsSolutionUsable()) << rr.summary.message;
+  EXPECT_NEAR(depth->relaxed_worst_case_Nm, rr.peak_training_Nm, 1e-7 * rr.peak_training_Nm);
+}
+
+TEST(OptimiserLimits, BoundMultiplierIsTheSlopeOfTheWorstCase) {
+  // For a small relaxation the re-solved change is the multiplier's first-order one (Nocedal &
+  // Wright, Sec. 12.8); the second-order remainder shrinks with the step (about 0.9 x the step,
+  // relative, on the seed).
+  const Case c(seedJson());
+  const OptimiseResult r = c.run("central");
+  ASSERT_TRUE(r.summary.IsSolutionUsable());
+  Strategy s;
+  std::string err;
+  ASSERT_TRUE(parseStrategy("central", s, err));
+  const CompensationModel model(c.platform, c.spec, s);
+  const ParameterLayout layout(model);
+  SamplePool pool(c.platform, true);
+  pool.addSamples(c.samples);
+  OptimiseOptions o;
+  o.search = false;
+  OptimiseContext ctx(c.platform, c.spec, c.samples, c.sampling, o);
+  ctx.prepare();
+  const ThetaPoints theta = spreadThetaPoints(ctx.thetaRange(), 0);
+  double ts = 0;
+  for (std::size_t k = 0; k < c.samples.torque_Nm.size(); ++k) ts = std::max(ts, c.samples.torque_Nm[k].cwiseAbs().maxCoeff());
+  const RowScales scales{ts, c.platform.crank_length_m};
+  for (double fraction : {1e-3, 1e-4}) {
+    const std::vector<BoundLimit> limits = activeBoundLimits(c.platform, c.spec, s, pool, theta, scales, ExchangeOptions{}, layout.pack(r.params), fraction);
+    bool seen = false;
+    for (const BoundLimit& l : limits) {
+      ASSERT_TRUE(l.solved) << l.status;
+      ASSERT_LT(l.multiplier_change_percent, 0) << l.field->key;
+      EXPECT_NEAR(l.change_percent, l.multiplier_change_percent, 2 * fraction * std::abs(l.multiplier_change_percent)) << l.field->key << " step " << fraction;
+      seen = seen || std::string(l.field->key) == "anchor_depth";
+    }
+    EXPECT_TRUE(seen);
+  }
+}
+
+TEST(OptimiserLimits, FixedBoundsAndForceFloorsAreNotLimits) {
+  // Torsion on the seed: k and the neutral angle are free; a zero-rate floor would be the
+  // element's own ("not needed"), never a bound to relax. The attachment x and y of a central
+  // spring are fixed by the design (lo == hi) and never listed.
+  const Case c(seedJson());
+  for (const char* strategy : {"torsion", "central"}) {
+    const OptimiseResult r = c.run(strategy);
+    ASSERT_TRUE(r.summary.IsSolutionUsable());
+    for (const BoundLimit& l : r.bound_limits) {
+      EXPECT_FALSE(!l.upper && l.field->force_like && l.bound == 0) << l.field->key;
+      EXPECT_NE(std::string(l.field->key), "attachment_x");
+      EXPECT_NE(std::string(l.field->key), "attachment_y");
+      EXPECT_LE(l.change_percent, 0.0);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace counterpoise

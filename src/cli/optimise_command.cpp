@@ -114,6 +114,10 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
   }
   for (const LimitMargin& l : r.limits)
     out << fmt::format("limit: {}: smallest margin {:.4g} {} ({:.3g} of its scale){}\n", l.limit, l.margin, l.unit, l.relative, l.holds ? "" : "  VIOLATED");
+  if (!r.bound_limits.empty()) {
+    out << "what limits it (each active bound relaxed by 10 %, re-solved):\n";
+    for (const BoundLimit& l : r.bound_limits) out << "  " << boundLimitLine(spec, l) << "\n";
+  }
   out << "per-motor worst case [N m]:";
   for (int i = 0; i < 6; ++i) out << fmt::format(" {:.5g}", r.per_motor_peak_Nm(i));
   out << "\n";

@@ -866,6 +866,10 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
            std::max(c->bounds.preload_N.hi, 1e-9), "N");
   }
 
+  if (opt.bound_limits && any_free && !strategy.none() && res.summary.IsSolutionUsable()) {
+    progress("limits " + strategy.name(), 0, 1);
+    res.bound_limits = activeBoundLimits(ctx.platform(), ctx.spec(), strategy, w.pool, w.theta, scales, xo, x);
+  }
   res.added_mass_kg = w.model.addedMovingMassKg(res.params);
   res.added_inertia_kgm2 = w.model.addedInertiaKgm2(res.params);
   res.not_needed = elementsDoingNothing(w.layout, res.params);

@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <cstring>
 #include <cmath>
 #include <cstdio>
 
@@ -374,6 +375,42 @@ std::string torsionPartLine(const DesignSpec& spec, const StrategyRun& r) {
                      s, t.id, t.made_to_order ? "made to order" : t.manufacturer + " " + t.part_number, t.rate_Nm_per_rad,
                      t.neutral_angle_rad / spec.units.angle_rad, spec.units.angle_name, 100 * t.deflection_used, w, wi, wi > 0 ? 100 * (w / wi - 1) : 0.0,
                      t.candidates, t.feasible);
+}
+
+std::string boundLimitLine(const DesignSpec& spec, const BoundLimit& l) {
+  std::string key = l.field->key;
+  for (const char* unit : {"_Nm_per_rad", "_N_per_m", "_N", "_kg"})
+    if (key.size() > std::strlen(unit) && key.compare(key.size() - std::strlen(unit), std::string::npos, unit) == 0) key.resize(key.size() - std::strlen(unit));
+  std::string name = std::string(elementKey(l.element)) + " " + key;
+  std::replace(name.begin(), name.end(), '_', ' ');
+  const double s = l.field->file_unit == 'L' ? spec.units.length_m : l.field->file_unit == 'A' ? spec.units.angle_rad : 1.0;
+  const std::string u = l.field->file_unit == 'L' ? spec.units.length_name : l.field->file_unit == 'A' ? spec.units.angle_name : l.field->unit;
+  std::string line = fmt::format("{}: at its {} bound {:.4g} {}", name, l.upper ? "upper" : "lower", l.bound / s, u);
+  if (!l.solved) return line + "; " + l.status;
+  line += fmt::format("; relaxed to {:.4g} {} (10 % of its {}), ", l.relaxed / s, u, l.of_range ? "range" : "value");
+  if (l.change_percent > -0.005) line += "the worst case does not fall (less than 0.01 %)";
+  else line += fmt::format("the worst case falls {:.2f} %", -l.change_percent);
+  return line + fmt::format(" (re-solved on the working pool; the bound multiplier's first-order estimate: {:.2f} %)", -l.multiplier_change_percent);
+}
+
+std::vector<std::string> strategyLimitLines(const DesignSpec& spec, const OptimiseResult& r, std::size_t top) {
+  std::vector<std::string> lines;
+  std::vector<std::string> free;
+  for (const BoundLimit& l : r.bound_limits) {
+    if (l.solved && l.change_percent > -0.005) {
+      std::string name = std::string(elementKey(l.element)) + "." + l.field->key;
+      free.push_back(name);
+    } else if (lines.size() < top) {
+      lines.push_back(boundLimitLine(spec, l));
+    }
+  }
+  if (!free.empty()) {
+    std::string s = lines.empty() ? "no bound costs torque; at a bound at no cost: " : "at a bound at no cost: ";
+    for (std::size_t k = 0; k < free.size(); ++k) s += (k ? ", " : "") + free[k];
+    lines.push_back(s);
+  }
+  if (lines.empty()) lines.push_back("no bound is active");
+  return lines;
 }
 
 std::string motorWithVoltage(const std::string& name, double voltage_V) {

@@ -413,7 +413,16 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     if (c.sized) h += "<td>" + esc(motorLabel(c, r)) + "</td>";
     h += "</tr>\n";
   }
-  h += "</table>\n<h2>Over the workspace</h2><div class=\"grid\">" + distribution(c, none_peak, best_peak) + "</div>\n";
+  h += "</table>\n<h2>What limits each design</h2><p class=\"note\">The bounds each optimum sits on that cost torque, biggest effect first (at most "
+       "three): each is relaxed by 10 % and the strategy re-solved on the same poses. Bounds it sits on at no cost follow by name. A bound that costs much is worth opening up in the design file.</p><ul>";
+  for (const StrategyRun& r : c.runs) {
+    if (!r.result.summary.IsSolutionUsable() || r.result.strategy.none()) continue;
+    h += "<li><b>" + esc(r.result.strategy.name()) + "</b>: ";
+    const std::vector<std::string> lines = strategyLimitLines(*in.spec, r.result, 3);
+    for (std::size_t k = 0; k < lines.size(); ++k) h += (k ? "; " : "") + esc(lines[k]);
+    h += "</li>";
+  }
+  h += "</ul>\n<h2>Over the workspace</h2><div class=\"grid\">" + distribution(c, none_peak, best_peak) + "</div>\n";
   h += "<div class=\"grid\">" + sweepChart(sweep, "x offset from home [" + m.units.length_name + "] (y, z and orientation at home)", best.result.strategy.name()) + "</div>\n";
   h += "<h2>Workspace and worst poses</h2><p class=\"note\">Convex hull of the reachable positions (all sampled orientations), the samples (grey) and the 20 poses with the largest motor torque under the recommended strategy (red; the largest is the big dot).</p><div class=\"grid\">";
   h += hullView(*in.hull, w, worst, 1, "Top view (x-y)", m.units.length_m, m.units.length_name);

@@ -27,6 +27,31 @@ OJson parametersJson(const OptimiseResult& r) {
   return out;
 }
 
+// The active bounds (limits.hpp), in the design's units and SI.
+OJson boundLimitsJson(const OptimiseResult& r, const DesignSpec& spec) {
+  OJson out = OJson::array();
+  for (const BoundLimit& l : r.bound_limits) {
+    const double s = l.field->file_unit == 'L' ? spec.units.length_m : l.field->file_unit == 'A' ? spec.units.angle_rad : 1.0;
+    const std::string u = l.field->file_unit == 'L' ? spec.units.length_name : l.field->file_unit == 'A' ? spec.units.angle_name : l.field->unit;
+    out.push_back({{"parameter", std::string(elementKey(l.element)) + "." + l.field->key},
+                   {"side", l.upper ? "upper" : "lower"},
+                   {"sets_at_bound", l.sets_at_bound},
+                   {"bound", l.bound / s},
+                   {"relaxed_to", l.relaxed / s},
+                   {"unit", u},
+                   {"bound_si", l.bound},
+                   {"relaxed_to_si", l.relaxed},
+                   {"si_unit", l.field->unit},
+                   {"solved", l.solved},
+                   {"status", l.status},
+                   {"working_pool_peak_Nm", l.worst_case_Nm},
+                   {"relaxed_working_pool_peak_Nm", l.relaxed_worst_case_Nm},
+                   {"change_percent", l.change_percent},
+                   {"multiplier_change_percent", l.multiplier_change_percent}});
+  }
+  return out;
+}
+
 OJson summaryJson(const OptimiseSummary& s, bool with_seconds) {
   OJson h = OJson::array();
   for (const RoundRecord& r : s.history) {
@@ -71,7 +96,8 @@ OJson optimiseJsonObject(const OptimiseResult& r, const Platform& platform, cons
   OJson lim = OJson::array();
   for (const LimitMargin& l : r.limits)
     lim.push_back({{"limit", l.limit}, {"margin", l.margin}, {"unit", l.unit}, {"relative", l.relative}, {"holds", l.holds}});
-  j["limits"] = lim;
+  j["limit_margins"] = lim;
+  j["limits"] = boundLimitsJson(r, spec);
   j["worst_pose"] = {{"pose", poseOffsetString(platform, r.worst.pose)},
                      {"pose_units", spec.units.length_name + "," + spec.units.angle_name},
                      {"leg", r.worst.leg + 1},
@@ -264,6 +290,16 @@ std::string compareMarkdown(const ReportInputs& in) {
                        1e3 * r.springs.central_length_max_m, r.springs.central_force_min_N, r.springs.central_force_max_N);
     s += "\n";
   }
+  s += "\n## What limits each design\n\nThe bounds each optimum sits on that cost torque, biggest effect first (at most three): each is "
+       "relaxed by 10 % and the strategy re-solved on the same poses (training samples plus the searched peaks). Bounds it sits on at no cost "
+       "follow by name.\n\n";
+  for (const StrategyRun& r : c.runs) {
+    if (!r.result.summary.IsSolutionUsable() || r.result.strategy.none()) continue;
+    s += "- **" + r.result.strategy.name() + "**: ";
+    const std::vector<std::string> lines = strategyLimitLines(*in.spec, r.result, 3);
+    for (std::size_t k = 0; k < lines.size(); ++k) s += (k ? "; " : "") + lines[k];
+    s += "\n";
+  }
   if (c.sized) {
     s += fmt::format("\n## Motor sizing\n\nSafety factor {}, gear ratio {} at efficiency {}, crank speed {:.4g} rad/s and acceleration {:.4g} rad/s^2. "
                      "Dynamic torque: decoupled crank inertia (seed Eq. 8) plus added inertia, times the acceleration (the platform's inertia is not included).\n\n",
@@ -331,6 +367,11 @@ std::string compareText(const ReportInputs& in) {
   for (const StrategyRun& r : c.runs)
     if (!r.torsion_part.note.empty() || r.torsion_part.evaluated) s += "  " + torsionPartLine(*in.spec, r) + "\n";
   if (c.sized && !best.motor.fits) s += "  motor: " + best.motor.reason + "\n";
+  s += "what limits each strategy (its costliest active bounds, at most three, each relaxed by 10 % and re-solved):\n";
+  for (const StrategyRun& r : c.runs) {
+    if (!r.result.summary.IsSolutionUsable() || r.result.strategy.none()) continue;
+    for (const std::string& line : strategyLimitLines(*in.spec, r.result, 3)) s += "  " + r.result.strategy.name() + ": " + line + "\n";
+  }
   s += "seed-fda vs exact, max |difference| per motor [N m]:";
   for (int i = 0; i < 6; ++i) s += fmt::format(" {:.3g}", c.models.max_abs_error_Nm(i));
   s += "\n";

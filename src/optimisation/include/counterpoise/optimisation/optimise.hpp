@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "counterpoise/optimisation/exchange.hpp"
+#include "counterpoise/optimisation/limits.hpp"
 #include "counterpoise/optimisation/peak_search.hpp"
 
 namespace counterpoise {
@@ -95,6 +96,7 @@ struct OptimiseResult {
   double added_mass_kg = 0;
   Vec6 added_inertia_kgm2 = Vec6::Zero();
   std::vector<LimitMargin> limits;
+  std::vector<BoundLimit> bound_limits;  // the active bounds and what relaxing each would give (limits.hpp)
   double seconds = 0;
   double reductionPercent() const {
     return peak_uncompensated_worst_case_Nm > 0 ? 100.0 * (1.0 - peak_worst_case_Nm / peak_uncompensated_worst_case_Nm) : 0.0;
@@ -103,6 +105,7 @@ struct OptimiseResult {
 
 struct OptimiseOptions {
   bool search = true;          // false: --search none
+  bool bound_limits = true;    // re-solve with each active bound relaxed (limits.hpp)
   int threads = 0;             // 0: all cores; results never depend on it
   int max_search_rounds = 24;
   double search_tolerance = 1e-4;  // a found peak above the working set's by more than this (relative) joins it

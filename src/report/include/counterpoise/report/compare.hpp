@@ -118,6 +118,13 @@ Comparison compareStrategies(const Platform& platform, const DesignSpec& spec, c
 std::string motorLabel(const Comparison& c, const StrategyRun& r);
 // One line on a run's real torsion spring (or why there is none), in the design's units.
 std::string torsionPartLine(const DesignSpec& spec, const StrategyRun& run);
+// One active bound in words, in the design's units: "central spring anchor depth: at its upper
+// bound 200 mm; relaxed 10 % to 220 mm, the worst case falls 3.1 % (...)".
+std::string boundLimitLine(const DesignSpec& spec, const BoundLimit& limit);
+// A strategy's limits for the comparison: its `top` costliest active bounds (those whose
+// relaxation lowers the worst case by 0.01 % or more), then one line naming the bounds it sits on
+// at no cost, if any; "no bound is active" when there are none.
+std::vector<std::string> strategyLimitLines(const DesignSpec& spec, const OptimiseResult& r, std::size_t top);
 // "NAME (6 V)": a motor with the supply voltage of the rating it was sized on.
 std::string motorWithVoltage(const std::string& name, double voltage_V);
 // What the cycle sized on is, in one sentence (the report's duty-cycle section).

@@ -1,0 +1,139 @@
+#include "counterpoise/optimisation/limits.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
+
+#include "counterpoise/design/interrupt.hpp"
+
+namespace counterpoise {
+
+namespace {
+
+template <template <class> class E>
+Bound* fieldOf(E<Bound>& bounds, int field) {
+  Bound* out = nullptr;
+  int k = 0;
+  bounds.forEach([&](Bound& b) {
+    if (k++ == field) out = &b;
+  });
+  return out;
+}
+
+}  // namespace
+
+Bound* compensationBound(CompensationSpec& spec, ElementKind element, int field) {
+  switch (element) {
+    case ElementKind::Torsion: return spec.torsion ? fieldOf(spec.torsion->bounds, field) : nullptr;
+    case ElementKind::Extension: return spec.extension ? fieldOf(spec.extension->bounds, field) : nullptr;
+    case ElementKind::Counterweight: return spec.counterweight ? fieldOf(spec.counterweight->bounds, field) : nullptr;
+    case ElementKind::Central: return spec.central ? fieldOf(spec.central->bounds, field) : nullptr;
+  }
+  return nullptr;
+}
+
+std::vector<BoundLimit> activeBoundLimits(const Platform& platform, const DesignSpec& spec, const Strategy& strategy,
+                                          const SamplePool& pool, const ThetaPoints& theta, const RowScales& scales,
+                                          const ExchangeOptions& options, const std::vector<double>& x, double relax_fraction) {
+  std::vector<BoundLimit> out;
+  if (!spec.compensation || strategy.none()) return out;
+  const CompensationModel model(platform, spec, strategy);
+  const ParameterLayout layout(model);
+  const RowEvaluator eval(model, layout, pool, theta, scales);
+  ExchangeOptions o = options;
+  o.warm = true;
+
+  // The base re-solve: the same program as the relaxed ones, so that the change is the bound's.
+  // Its working set starts from the rows nearest to active at x (within 2 % of the scales), so
+  // that the exchange from the optimum needs a round or two rather than a rebuild.
+  WorkingSet ws;
+  seedWorkingSet(eval, ws);
+  {
+    const double t0 = poolPeak(eval, x.data(), o.threads);
+    const std::size_t keep = static_cast<std::size_t>(8 * (layout.size() + 1));
+    for (const auto& [v, r] : scanViolations(eval, x.data(), t0, -0.02, keep, o.threads)) ws.add(r);
+  }
+  const ExchangeResult base = exchangeIpopt(eval, ws, x, o);
+  const bool base_ok = base.status == ExchangeStatus::Converged;
+  const double t_base = base_ok ? poolPeak(eval, base.x.data(), o.threads) : 0.0;
+
+  // Free variables in the program's order (exchange.cpp): flat index order.
+  std::vector<int> free_index(static_cast<std::size_t>(layout.size()), -1);
+  int nf = 0;
+  for (int k = 0; k < layout.size(); ++k)
+    if (layout.free(k)) free_index[static_cast<std::size_t>(k)] = nf++;
+  const bool have_z = static_cast<int>(ws.z_lo.size()) == nf + 1 && static_cast<int>(ws.z_hi.size()) == nf + 1;
+
+  // Active bounds, one per (element, field, side): sharing sets meet the same design bound.
+  std::map<std::tuple<int, int, bool>, BoundLimit> found;
+  for (const ElementBlock& b : layout.blocks())
+    for (int k = 0; k < b.size; ++k) {
+      const Bound& bd = b.bounds[static_cast<std::size_t>(k)];
+      if (bd.fixed()) continue;
+      const int idx = b.offset + k;
+      // At its bound in the optimiser's result (as `parameters` reports it): the base re-solve's
+      // interior point stops a hair inside where the torque does not depend on the parameter.
+      const double v = x[static_cast<std::size_t>(idx)];
+      const double span = bd.hi - bd.lo;
+      const double tol = 1e-6 * span;
+      const bool at_lo = v <= bd.lo + tol, at_hi = v >= bd.hi - tol;
+      if (!at_lo && !at_hi) continue;
+      const bool upper = at_hi;
+      const double bval = upper ? bd.hi : bd.lo;
+      if (!upper && b.fields[k].force_like && bval == 0) continue;  // the element's floor
+      BoundLimit& l = found[{static_cast<int>(b.kind), k, upper}];
+      l.element = b.kind;
+      l.field = &b.fields[k];
+      l.upper = upper;
+      l.bound = bval;
+      l.of_range = !(std::abs(bval) > 1e-9 * span);
+      const double step = relax_fraction * (l.of_range ? span : std::abs(bval));
+      l.relaxed = upper ? bval + step : bval - step;
+      ++l.sets_at_bound;
+      // d(t/Ts)/d(bound): Ipopt's multiplier on y in [0, 1], y = (x - lo) / span.
+      if (have_z && base_ok && t_base > 0) {
+        const int j = free_index[static_cast<std::size_t>(idx)];
+        const double z = upper ? ws.z_hi[static_cast<std::size_t>(j)] : ws.z_lo[static_cast<std::size_t>(j)];
+        l.multiplier_change_percent += -100.0 * z * scales.torque_Nm * step / span / t_base;
+      }
+    }
+
+  // Each relaxed re-solve on its own (they share nothing), in parallel; one thread each inside.
+  std::vector<std::pair<int, BoundLimit*>> todo;
+  for (auto& [key, l] : found) todo.push_back({std::get<1>(key), &l});
+  ExchangeOptions one = o;
+  one.threads = 1;
+  parallelChunks(static_cast<int>(todo.size()), o.threads, [&](int begin, int end, int) {
+    for (int q = begin; q < end; ++q) {
+      throwIfInterrupted();
+      BoundLimit& l = *todo[static_cast<std::size_t>(q)].second;
+      if (!base_ok || !(t_base > 0)) {
+        l.status = "the re-solve at the design's bounds failed: " + base.message;
+        continue;
+      }
+      DesignSpec relaxed = spec;
+      Bound* bd = compensationBound(*relaxed.compensation, l.element, todo[static_cast<std::size_t>(q)].first);
+      (l.upper ? bd->hi : bd->lo) = l.relaxed;
+      const CompensationModel rm(platform, relaxed, strategy);
+      const ParameterLayout rl(rm);
+      const RowEvaluator re(rm, rl, pool, theta, scales);
+      WorkingSet rws = ws;
+      const ExchangeResult r = exchangeIpopt(re, rws, base.x, one);
+      l.worst_case_Nm = t_base;
+      l.solved = r.status == ExchangeStatus::Converged;
+      l.status = l.solved ? "re-solved" : "the relaxed re-solve failed: " + r.message;
+      if (l.solved) {
+        // Relaxing only enlarges the feasible set, and the base optimum starts the solve: a higher
+        // peak would be the local solver's noise, not the bound's effect.
+        l.relaxed_worst_case_Nm = std::min(t_base, poolPeak(re, r.x.data(), 1));
+        l.change_percent = 100.0 * (l.relaxed_worst_case_Nm - t_base) / t_base;
+      }
+    }
+  });
+  for (auto& [key, l] : found) out.push_back(l);
+  std::stable_sort(out.begin(), out.end(), [](const BoundLimit& a, const BoundLimit& b) { return a.change_percent < b.change_percent; });
+  return out;
+}
+
+}  // namespace counterpoise
