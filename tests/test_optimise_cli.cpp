@@ -29,7 +29,7 @@ TEST(OptimiseCli, EmittedDesignReproducesTheWorstCaseAtTheWorstPose) {
   for (const char* strategy : {"torsion", "counterweight+central", "extension"}) {
     const std::string out = ::testing::TempDir() + "/cp_opt_" + std::string(strategy) + ".json";
     const CliRun r = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", strategy, "--samples", "2000",
-                          "--out", out, "--json", "--quiet"});
+                          "--parts", "ideal", "--out", out, "--json", "--quiet"});
     ASSERT_EQ(r.code, 0) << r.err;
     const json j = json::parse(r.out);
     EXPECT_EQ(j["strategy"], strategy);
@@ -155,6 +155,36 @@ TEST(OptimiseCli, LimitsNameTheAnchorDepthInTheDesignsUnits) {
   const CliRun t = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "central", "--quiet"});
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("central spring anchor depth: at its upper bound 200 mm; relaxed to 220 mm"), std::string::npos) << t.out;
+}
+
+TEST(OptimiseCli, TheBuildableDesignIsWrittenAndReproducesItsWorstCase) {
+  // --parts catalogue (the default): --out writes the design with the catalogue spring, and its
+  // worst case is what `torque` gives at its worst pose.
+  const std::string out = ::testing::TempDir() + "/cp_opt_buildable.json";
+  const CliRun r = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "torsion", "--samples", "2000", "--out", out, "--json", "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.err;
+  const json j = json::parse(r.out);
+  EXPECT_EQ(j["parts_choice"], "catalogue");
+  ASSERT_TRUE(j["buildable"].is_object());
+  const json& b = j["buildable"];
+  ASSERT_TRUE(b["evaluated"].get<bool>()) << b["note"];
+  EXPECT_EQ(j["design_written"], "buildable");
+  ASSERT_EQ(b["parts"].size(), 1u);
+  EXPECT_EQ(b["parts"][0]["element"], "torsion_spring");
+  const double k = b["parts"][0]["rate_Nm_per_rad"];
+  EXPECT_EQ(b["parameters"]["torsion_spring.stiffness_Nm_per_rad"]["value"].get<double>(), k);
+  const double worst = b["peak_torque_Nm"]["worst_case"];
+  EXPECT_GE(worst, j["peak_torque_Nm"]["worst_case"].get<double>() * (1 - 1e-4));
+  const json d = json::parse(readTextFile(out));
+  EXPECT_EQ(d["compensation"]["installed"]["torsion_spring"][0]["stiffness_Nm_per_rad"].get<double>(), k);
+  const CliRun t = run({"torque", out, "--pose", b["worst_pose"]["pose"], "--payload", b["worst_pose"]["payload"], "--json"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  const json tj = json::parse(t.out);
+  EXPECT_NEAR(tj["peak_torque_Nm"].get<double>(), worst, 1e-9 * worst);
+  // --parts ideal: no buildable design, and the text says so.
+  const CliRun i = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "torsion", "--samples", "2000", "--parts", "ideal", "--quiet"});
+  ASSERT_EQ(i.code, 0) << i.err;
+  EXPECT_NE(i.out.find("no catalogue parts chosen"), std::string::npos) << i.out;
 }
 
 }  // namespace

@@ -1,9 +1,11 @@
-// Choosing a real torsion spring (issue 12): the built-in parts list reads, and the re-optimised
-// neutral angle against a brute-force scan that recomputes every torque through the compensation
-// model (no affine shortcut); the deflection limit and the ideal's own rate as checks.
+// Choosing real parts (issue 12): the built-in catalogues read, made-to-order rates follow from
+// their geometry (the spring formulas, not the code), and the buildable design chosen from a small
+// catalogue equals a brute force that optimises the design with each part pinned from scratch
+// (a fresh context and the full multi-start, not the chooser's warm path).
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "counterpoise/report/parts.hpp"
 #include "test_support.hpp"
@@ -11,117 +13,236 @@
 namespace counterpoise {
 namespace {
 
+using nlohmann::json;
+
 struct Fixture {
   DesignSpec spec = loadDesignFile(test::repoPath("designs/seed-6rss.json"));
   Platform platform = buildPlatform(spec);
   WorkspaceSamples samples;
-  Strategy strategy;
-  Fixture() {
-    SampleOptions o;
-    o.samples = 1500;
-    o.seed = 3;
-    samples = sampleWorkspace(platform, *spec.workspace, o);
+  SampleOptions sampling;
+  explicit Fixture(int n = 1500) {
+    sampling.samples = n;
+    sampling.seed = 3;
+    samples = sampleWorkspace(platform, *spec.workspace, sampling);
+  }
+  static Strategy strategy(const std::string& name) {
+    Strategy s;
     std::string err;
-    EXPECT_TRUE(parseStrategy("torsion", strategy, err)) << err;
-  }
-  // An "ideal" torsion spring: 0.008 N m/rad at 120 deg.
-  CompensationParams ideal(const CompensationModel& model) const {
-    CompensationParams p = model.neutral();
-    p.torsion[0].stiffness_Nm_per_rad = 0.008;
-    p.torsion[0].neutral_angle_rad = 120 * M_PI / 180;
-    return p;
-  }
-  // The largest motor torque with the spring (k, theta0), recomputed from scratch.
-  double worst(const CompensationModel& model, CompensationParams p, double k, double t0) const {
-    p.torsion[0].stiffness_Nm_per_rad = k;
-    p.torsion[0].neutral_angle_rad = t0;
-    double w = 0;
-    PoseData d;
-    for (std::size_t j = 0; j < samples.size(); ++j) {
-      inverseKinematicsUnchecked(platform, samples.samples[j].pose, d);
-      const Vec6 c = model.torques(d, samples.samples[j].pose, p);
-      for (int l = 0; l < samples.loads; ++l) w = std::max(w, (samples.torque(j, l) + c).cwiseAbs().maxCoeff());
-    }
-    return w;
+    EXPECT_TRUE(parseStrategy(name, s, err)) << err;
+    return s;
   }
 };
 
-TorsionPart part(const std::string& id, double k, double max_def_deg, double max_torque = 1e9) {
+TorsionPart torsionPart(const std::string& id, double rate_Nm_per_rad, double max_deflection_deg, double max_torque_Nm = 1.0) {
   TorsionPart p;
   p.id = id;
   p.manufacturer = "test";
   p.part_number = id;
-  p.rate_Nm_per_rad = k;
-  p.max_deflection_rad = max_def_deg * M_PI / 180;
-  p.max_torque_Nm = max_torque;
-  p.source = "test";
+  p.rate_Nm_per_rad = rate_Nm_per_rad;
+  p.max_deflection_rad = max_deflection_deg * M_PI / 180;
+  p.max_torque_Nm = max_torque_Nm;
+  p.source = "test fixture";
   return p;
 }
 
-TEST(Parts, TheBuiltInTorsionListReadsWithSourcesAndUnits) {
-  const std::vector<TorsionPart> parts = builtinTorsionParts();
-  ASSERT_GE(parts.size(), 25u);
-  for (const TorsionPart& p : parts) {
+TEST(Parts, TheBuiltInCataloguesReadWithSourcesAndUnits) {
+  const PartCatalogues c = builtinPartCatalogues();
+  ASSERT_GE(c.torsion.size(), 25u);
+  ASSERT_GE(c.extension.size(), 25u);
+  for (const TorsionPart& p : c.torsion) {
     EXPECT_FALSE(p.source.empty()) << p.id;
     EXPECT_GT(p.rate_Nm_per_rad, 0) << p.id;
     EXPECT_EQ(p.made_to_order, p.part_number.empty()) << p.id;
   }
+  for (const ExtensionPart& p : c.extension) {
+    EXPECT_FALSE(p.source.empty()) << p.id;
+    EXPECT_EQ(p.made_to_order, p.part_number.empty()) << p.id;
+    // The catalogue's maximum load is reached within its maximum extension.
+    EXPECT_LE(p.initial_tension_N + p.rate_N_per_m * p.max_extension_m, p.max_load_N * (1 + 1e-2)) << p.id;
+  }
   // CS-T10100: 0.05 N mm/deg = 0.05e-3 * 180 / pi N m/rad; 90 deg; 4.5 N mm.
-  const auto it = std::find_if(parts.begin(), parts.end(), [](const TorsionPart& p) { return p.id == "CS-T10100"; });
-  ASSERT_NE(it, parts.end());
+  const auto it = std::find_if(c.torsion.begin(), c.torsion.end(), [](const TorsionPart& p) { return p.id == "CS-T10100"; });
+  ASSERT_NE(it, c.torsion.end());
   EXPECT_NEAR(it->rate_Nm_per_rad, 0.05e-3 * 180 / M_PI, 1e-15);
   EXPECT_NEAR(it->max_deflection_rad, M_PI / 2, 1e-15);
   EXPECT_NEAR(it->max_torque_Nm, 4.5e-3, 1e-18);
+  // Lee Spring EIM 020A 01 M, as printed: 0.099 N/mm, 0.13 N, 10 mm.
+  const auto e = std::find_if(c.extension.begin(), c.extension.end(), [](const ExtensionPart& p) { return p.id == "lee-EIM020A01M"; });
+  ASSERT_NE(e, c.extension.end());
+  EXPECT_NEAR(e->rate_N_per_m, 99.0, 1e-12);
+  EXPECT_NEAR(e->initial_tension_N, 0.13, 1e-15);
+  EXPECT_NEAR(e->free_length_m, 0.010, 1e-15);
 }
 
-TEST(Parts, TheNeutralAngleIsTheBestOfABruteForceScan) {
-  const Fixture f;
-  const CompensationModel model(f.platform, f.spec, f.strategy);
-  const CompensationParams ideal = f.ideal(model);
-  const std::vector<TorsionPart> parts{part("a", 0.006, 170), part("b", 0.011, 170), part("far", 5.0, 170)};
-  const TorsionChoice c = chooseTorsionPart(f.platform, model, ideal, {&f.samples}, parts, 2);
-  ASSERT_TRUE(c.evaluated) << c.note;
-  EXPECT_EQ(c.candidates, 2);  // the two nearest in rate; "far" is not tried
-  EXPECT_NE(c.id, "far");
-  // The recomputed worst case at the chosen angle is the reported one, to rounding.
-  EXPECT_NEAR(f.worst(model, ideal, c.rate_Nm_per_rad, c.neutral_angle_rad), c.sampled_worst_case_Nm, 1e-14);
-  EXPECT_NEAR(f.worst(model, ideal, 0.008, ideal.torsion[0].neutral_angle_rad), c.ideal_sampled_worst_case_Nm, 1e-14);
-  // No angle on a fine scan of the allowed interval does better, for either part.
-  for (const TorsionPart& p : {parts[0], parts[1]}) {
-    const TorsionChoice one = chooseTorsionPart(f.platform, model, ideal, {&f.samples}, {p}, 1);
-    ASSERT_TRUE(one.evaluated);
-    double scan_best = 1e300, th_lo = 1e300, th_hi = -1e300;
-    PoseData d;
-    for (const WorkspaceSample& s : f.samples.samples) {
-      inverseKinematicsUnchecked(f.platform, s.pose, d);
-      th_lo = std::min(th_lo, crankAngles(d).minCoeff());
-      th_hi = std::max(th_hi, crankAngles(d).maxCoeff());
-    }
-    const double D = p.max_deflection_rad, lo = th_hi - D, hi = th_lo + D;
-    for (int k = 0; k <= 400; ++k) scan_best = std::min(scan_best, f.worst(model, ideal, p.rate_Nm_per_rad, lo + (hi - lo) * k / 400));
-    // The search stops at 1e-9 rad, where the worst case moves by at most k * 1e-9.
-    EXPECT_LE(one.sampled_worst_case_Nm, scan_best + p.rate_Nm_per_rad * 1e-9) << p.id;
-    // And the search lands within the scan's resolution of its best: the slope is at most k per rad.
-    EXPECT_GE(one.sampled_worst_case_Nm, scan_best - p.rate_Nm_per_rad * (hi - lo) / 400) << p.id;
-    EXPECT_LE(one.deflection_used, 1 + 1e-12);
+TEST(Parts, MadeToOrderRatesFollowFromTheirGeometry) {
+  // Helical extension: k = G d^4 / (8 D^3 n); torsion: k = E d^4 / (64 D n) per radian
+  // (DIN EN 13906-2/-3). The catalogues print the rate rounded (torsion to 4 digits).
+  const json ext = json::parse(readTextFile(test::repoPath("designs/parts/extension-springs.json")));
+  int n_ext = 0;
+  for (const json& p : ext["parts"]) {
+    if (!p["made_to_order"].get<bool>()) continue;
+    ++n_ext;
+    const double G = p["shear_modulus_GPa"].get<double>() * 1e3, d = p["wire_diameter_mm"], D = p["mean_diameter_mm"], n = p["active_coils"];
+    EXPECT_NEAR(p["rate_N_per_mm"].get<double>(), G * std::pow(d, 4) / (8 * D * D * D * n), 1e-6 * p["rate_N_per_mm"].get<double>())
+        << p["id"];
   }
-  // A part with the ideal's own rate and room to deflect (the ideal's angle inside its interval)
-  // can do no worse than the ideal angle.
-  const TorsionChoice same = chooseTorsionPart(f.platform, model, ideal, {&f.samples}, {part("same", 0.008, 300)}, 1);
-  ASSERT_TRUE(same.evaluated);
-  EXPECT_LE(same.sampled_worst_case_Nm, same.ideal_sampled_worst_case_Nm + 0.008 * 1e-9);
+  const json tor = json::parse(readTextFile(test::repoPath("designs/parts/torsion-springs.json")));
+  int n_tor = 0;
+  for (const json& p : tor["parts"]) {
+    if (!p["made_to_order"].get<bool>()) continue;
+    ++n_tor;
+    const double E = p["youngs_modulus_GPa"].get<double>() * 1e3, d = p["wire_diameter_mm"], D = p["mean_diameter_mm"], n = p["active_coils"];
+    const double k_Nmm_per_deg = E * std::pow(d, 4) / (64 * D * n) * M_PI / 180;
+    EXPECT_NEAR(p["rate_Nmm_per_deg"].get<double>(), k_Nmm_per_deg, 1e-3 * k_Nmm_per_deg) << p["id"];
+  }
+  EXPECT_GT(n_ext, 0);
+  EXPECT_GT(n_tor, 0);
 }
 
-TEST(Parts, APartThatCannotDeflectAcrossTheSwingIsNotChosen) {
+TEST(Parts, APartPinsItsFiguresAndTheDesignKeepsItsGeometry) {
+  const Fixture f(200);
+  const PartCatalogues c = builtinPartCatalogues();
+  const ExtensionPart& p = c.extension.front();
+  const DesignSpec s = withExtensionPart(f.spec, p);
+  const ExtensionSpringSpec& e = *s.compensation->extension;
+  EXPECT_TRUE(e.bounds.stiffness_N_per_m.fixed());
+  EXPECT_EQ(e.bounds.stiffness_N_per_m.lo, p.rate_N_per_m);
+  EXPECT_EQ(e.bounds.free_length_m.lo, p.free_length_m);
+  EXPECT_EQ(e.bounds.initial_tension_N.lo, p.initial_tension_N);
+  EXPECT_EQ(e.max_extension_m, p.max_extension_m);
+  EXPECT_EQ(e.bounds.anchor_u_m.lo, f.spec.compensation->extension->bounds.anchor_u_m.lo);
+  EXPECT_EQ(e.bounds.anchor_u_m.hi, f.spec.compensation->extension->bounds.anchor_u_m.hi);
+  const TorsionPart t = torsionPart("t", 0.01, 120, 0.02);
+  const DesignSpec st = withTorsionPart(f.spec, t);
+  EXPECT_EQ(st.compensation->torsion->bounds.stiffness_Nm_per_rad.lo, 0.01);
+  EXPECT_EQ(*st.compensation->torsion->max_deflection_rad, t.max_deflection_rad);
+  EXPECT_EQ(*st.compensation->torsion->max_torque_Nm, 0.02);
+}
+
+TEST(Parts, NearestExtensionPartsFilterByFreeLengthAndTravelAndRankByForce) {
+  const Fixture f(200);
+  ExtensionSpringSpec design = *f.spec.compensation->extension;  // free length 10-80 mm
+  ExtensionParams ideal{};
+  ideal.stiffness_N_per_m = 50;
+  ideal.initial_tension_N = 0.5;
+  ideal.free_length_m = 0.03;
+  auto part = [](const std::string& id, double k, double it, double l0, double xmax) {
+    ExtensionPart p;
+    p.id = id;
+    p.rate_N_per_m = k;
+    p.initial_tension_N = it;
+    p.free_length_m = l0;
+    p.max_extension_m = xmax;
+    p.max_load_N = it + k * xmax;
+    return p;
+  };
+  // Travel 10-30 mm: the ideal pulls 1.0 N to 2.0 N.
+  const std::vector<ExtensionPart> parts = {part("exact", 50, 0.5, 0.03, 0.05),      // the same law, placed at x0 = 10 mm
+                                            part("too-long", 50, 0.5, 0.09, 0.05),   // free length above the 80 mm bound
+                                            part("short-travel", 50, 0.5, 0.03, 0.005),  // stretches 5 mm: placed at x0 = 0, 1.0 N off at 30 mm
+                                            part("stiff", 100, 0.5, 0.03, 0.05),     // doubles the force change
+                                            part("shifted", 50, 0.0, 0.03, 0.05)};   // no tension: placed 10 mm further
+  const std::vector<const ExtensionPart*> near = nearestExtensionParts(parts, design, ideal, 0.010, 0.030, 8);
+  ASSERT_EQ(near.size(), 4u);
+  // "exact" and "shifted" reproduce the law (shifted at x0 = 20 mm); "stiff" misses by 0.5 N of 2 N;
+  // "short-travel" at x0 = 0 pulls 0.5 N and 1.5 N against 1 N and 2 N (the same 0.5 N miss, its
+  // id after "stiff" breaks the tie).
+  EXPECT_EQ(near[2]->id, "short-travel");
+  EXPECT_EQ(near[3]->id, "stiff");
+  EXPECT_TRUE((near[0]->id == "exact" && near[1]->id == "shifted") || (near[0]->id == "shifted" && near[1]->id == "exact"));
+}
+
+// The chooser against brute force: each part of a three-part catalogue pinned in the design, which
+// is then optimised from scratch on its own context; the best by worst case must be the chosen one,
+// with the same worst case.
+template <class Pin>
+void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const PartCatalogues& small, std::size_t count, Pin pin) {
   const Fixture f;
-  const CompensationModel model(f.platform, f.spec, f.strategy);
-  const TorsionChoice c = chooseTorsionPart(f.platform, model, f.ideal(model), {&f.samples}, {part("stiff", 0.008, 10)}, 8);
-  EXPECT_FALSE(c.evaluated);
-  EXPECT_EQ(c.feasible, 0);
-  EXPECT_NE(c.note.find("deflect too little for the cranks' swing"), std::string::npos) << c.note;
-  // A torque limit counts as a deflection limit: 0.008 N m/rad with 1e-4 N m allows 0.7 deg.
-  const TorsionChoice t = chooseTorsionPart(f.platform, model, f.ideal(model), {&f.samples}, {part("weak", 0.008, 170, 1e-4)}, 8);
-  EXPECT_FALSE(t.evaluated);
+  const Strategy s = Fixture::strategy(strategy_name);
+  OptimiseOptions o;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
+  PartsOptions po;
+  po.nearest = static_cast<int>(count);
+  po.full_runs = static_cast<int>(count);
+  const BuildableChoice b = chooseBuildable(ctx, ideal, small, po);
+  ASSERT_TRUE(b.evaluated) << b.note;
+  ASSERT_EQ(b.parts.size(), 1u);
+  EXPECT_EQ(b.candidates, static_cast<int>(count));
+  double best = 1e300;
+  std::string best_id;
+  for (std::size_t k = 0; k < count; ++k) {
+    std::string id;
+    const DesignSpec pinned = pin(f.spec, k, id);
+    OptimiseContext own(f.platform, pinned, f.samples, f.sampling, o);
+    const OptimiseResult r = optimiseStrategy(own, s);
+    if (r.summary.IsSolutionUsable() && r.peak_worst_case_Nm < best) {
+      best = r.peak_worst_case_Nm;
+      best_id = id;
+    }
+  }
+  EXPECT_EQ(b.parts[0].id, best_id);
+  EXPECT_NEAR(b.result.peak_worst_case_Nm, best, 1e-9 * best);  // agrees to 3e-12 on the seed
+  // The buildable design is no better than the ideal one (its parts are a restriction), to the
+  // search tolerance.
+  EXPECT_GE(b.result.peak_worst_case_Nm, ideal.peak_worst_case_Nm * (1 - 1e-4));
+}
+
+TEST(Parts, TorsionChoiceIsTheBruteForceBestOverASmallCatalogue) {
+  PartCatalogues small;
+  small.torsion = {torsionPart("soft", 0.006, 300), torsionPart("mid", 0.010, 300), torsionPart("stiff", 0.016, 300)};
+  expectChoiceIsTheBruteForceBest("torsion", small, 3, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
+    id = small.torsion[k].id;
+    return withTorsionPart(spec, small.torsion[k]);
+  });
+}
+
+TEST(Parts, ExtensionChoiceIsTheBruteForceBestOverASmallCatalogue) {
+  // Three real springs: the seed's ideal extension spring is nearly a constant 0.8 N pull.
+  const PartCatalogues all = builtinPartCatalogues();
+  PartCatalogues small;
+  for (const char* id : {"mcmaster-9654K17", "lee-EIM020A05M", "EXT-d0.5-D5.5-n40-L030"})
+    for (const ExtensionPart& p : all.extension)
+      if (p.id == id) small.extension.push_back(p);
+  ASSERT_EQ(small.extension.size(), 3u);
+  expectChoiceIsTheBruteForceBest("extension", small, 3, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
+    id = small.extension[k].id;
+    return withExtensionPart(spec, small.extension[k]);
+  });
+}
+
+TEST(Parts, APartThatCannotDeflectAcrossTheSwingGivesNoBuildableDesign) {
+  const Fixture f;
+  const Strategy s = Fixture::strategy("torsion");
+  OptimiseOptions o;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
+  PartCatalogues small;
+  small.torsion = {torsionPart("stiff", 0.010, 10)};  // 10 deg against a crank swing of about 100 deg
+  const BuildableChoice b = chooseBuildable(ctx, ideal, small);
+  EXPECT_TRUE(b.needed);
+  EXPECT_FALSE(b.evaluated);
+  EXPECT_EQ(b.refits_ok, 0);
+  EXPECT_NE(b.note.find("none of the 1 nearest catalogue parts fits"), std::string::npos) << b.note;
+}
+
+TEST(Parts, AnElementThatIsNotNeededGetsNoPart) {
+  // An optimum whose torsion spring does nothing (not_needed) asks for no part; the counterweight
+  // is made to the optimum, not bought.
+  const Fixture f(500);
+  OptimiseOptions o;
+  o.search = false;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  OptimiseResult r = optimiseStrategy(ctx, Fixture::strategy("torsion+counterweight"));
+  ASSERT_TRUE(r.summary.IsSolutionUsable());
+  r.not_needed = {ElementKind::Torsion};
+  const BuildableChoice b = chooseBuildable(ctx, r, builtinPartCatalogues());
+  EXPECT_FALSE(b.needed);
+  EXPECT_TRUE(b.parts.empty());
+  ASSERT_EQ(b.left_ideal.size(), 1u);
+  EXPECT_NE(b.left_ideal[0].find("counterweight"), std::string::npos);
 }
 
 }  // namespace

@@ -141,6 +141,7 @@ TEST(ReportCli, ReportNumbersEqualOptimiseAndCompareRepeats) {
     json opt = json::parse(o.out);
     opt.erase("seconds");  // report.json has no timings: it is reproducible
     for (auto& h : opt["summary"]["history"]) h.erase("seconds");
+    if (opt["buildable"].is_object()) opt["buildable"].erase("seconds");
     json from_report;
     for (const auto& s : report["strategies"])
       if (s["strategy"] == strategy) from_report = s;

@@ -1,6 +1,7 @@
 // The reported worst case against an independent dense search, for every strategy `compare`
 // runs on each shipped design, at default settings. For each strategy, `optimise --out` writes a
-// design. A million uniform draws in the workspace box, plus a derivative-free local maximisation
+// design: the buildable one, with catalogue springs, when there is one (its worst case is then
+// the one checked). A million uniform draws in the workspace box, plus a derivative-free local maximisation
 // from the best of them, then search that design (tests/support/dense_search.hpp: its own RNG
 // and its own maximiser, nothing of the optimiser's). The reported `worst_case` must be at least
 // 99.5 % of what that search finds. The maxima are confirmed through `counterpoise torque` on the
@@ -54,7 +55,12 @@ TEST_P(WorstCaseAgainstDenseSearch, EveryStrategyReportsAtLeastWhatTheDenseSearc
   ASSERT_EQ(cmp.code, 0) << cmp.err;
   std::map<std::string, double> compared;
   const json cmp_json = json::parse(cmp.out);
-  for (const json& s : cmp_json["strategies"]) compared[s["strategy"].get<std::string>()] = s["peak_torque_Nm"]["worst_case"].get<double>();
+  std::map<std::string, double> compared_buildable;
+  for (const json& s : cmp_json["strategies"]) {
+    compared[s["strategy"].get<std::string>()] = s["peak_torque_Nm"]["worst_case"].get<double>();
+    if (s["buildable"].is_object() && s["buildable"]["evaluated"].get<bool>())
+      compared_buildable[s["strategy"].get<std::string>()] = s["buildable"]["peak_torque_Nm"]["worst_case"].get<double>();
+  }
 
   struct Run {
     Strategy strategy;
@@ -76,10 +82,19 @@ TEST_P(WorstCaseAgainstDenseSearch, EveryStrategyReportsAtLeastWhatTheDenseSearc
     ASSERT_EQ(o.code, 0) << s.name() << ": " << o.err;
     const json j = json::parse(o.out);
     ASSERT_TRUE(j["usable"].get<bool>()) << s.name();
-    r.worst_case_Nm = j["peak_torque_Nm"]["worst_case"].get<double>();
-    r.worst_pose = j["worst_pose"];
+    // The written design is the buildable one when there is one (catalogue springs): its own worst
+    // case is checked, so the buildable figure faces the dense search too.
+    const bool buildable = j.contains("design_written") && j["design_written"] == "buildable";
+    const json& written = buildable ? j["buildable"] : j;
+    r.worst_case_Nm = written["peak_torque_Nm"]["worst_case"].get<double>();
+    r.worst_pose = written["worst_pose"];
     ASSERT_TRUE(compared.count(s.name())) << s.name();
-    EXPECT_NEAR(compared[s.name()], r.worst_case_Nm, 1e-9 * r.worst_case_Nm) << s.name() << ": compare and optimise disagree";
+    const double ideal = j["peak_torque_Nm"]["worst_case"].get<double>();
+    EXPECT_NEAR(compared[s.name()], ideal, 1e-9 * ideal) << s.name() << ": compare and optimise disagree";
+    if (buildable) {
+      ASSERT_TRUE(compared_buildable.count(s.name())) << s.name();
+      EXPECT_NEAR(compared_buildable[s.name()], r.worst_case_Nm, 1e-9 * r.worst_case_Nm) << s.name() << ": compare and optimise disagree (buildable)";
+    }
     r.emitted = loadDesignFile(r.file);
     r.compensated = installedCompensation(platform, r.emitted, r.installed);
     runs.push_back(std::move(r));

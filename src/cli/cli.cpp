@@ -65,6 +65,10 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
                  "full (default): the worst case over the training samples, two validation sets and a local search of the peaks; "
                  "none: optimise and report over the training samples only (for studies and tests)")
       ->check(CLI::IsMember({"full", "none"}));
+  op->add_option("--parts", optimise.parts,
+                 "catalogue (default): also the buildable design, with the nearest catalogue springs and their mounting re-optimised; "
+                 "ideal: the continuous optimum only")
+      ->check(CLI::IsMember({"catalogue", "ideal"}));
   op->add_flag("--verbose", optimise.verbose, "Print the optimiser's per-round history");
   op->add_flag("--json", optimise.json, "Print the result as JSON");
   op->add_flag("--quiet", optimise.quiet, "No progress on stderr");
@@ -81,6 +85,8 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     cmd->add_option("--threads", opts->threads, "Worker threads (default: all cores; results do not depend on it)");
     cmd->add_option("--search", opts->search, "full (default) or none: worst cases over the training samples only")
         ->check(CLI::IsMember({"full", "none"}));
+    cmd->add_option("--parts", opts->parts, "catalogue (default): a buildable design per strategy from the part catalogues; ideal: none")
+        ->check(CLI::IsMember({"catalogue", "ideal"}));
     cmd->add_flag("--quiet", opts->quiet, "No progress on stderr");
     cmd->add_flag("--strict", opts->strict, "Refuse (exit 2) when too little of the workspace is reachable (docs/workspace.md)");
   }

@@ -87,7 +87,7 @@ Comparison runComparison(const Prepared& p, const CompareOptions& o) {
   oo.threads = o.threads;
   oo.search = o.search == "full";
   oo.progress = [&](const std::string&, int d, int t) { progress.update(d, t); };
-  Comparison c = compareStrategies(p.platform, p.spec, p.samples, p.sampling, p.catalogue, oo);
+  Comparison c = compareStrategies(p.platform, p.spec, p.samples, p.sampling, p.catalogue, oo, o.parts == "catalogue");
   progress.finish();
   return c;
 }

@@ -17,6 +17,7 @@ struct CompareOptions {
   bool quiet = false;
   bool strict = false;  // refuse when too little of the workspace is reachable
   std::string search = "full";
+  std::string parts = "catalogue";  // catalogue (buildable designs from the part catalogues) or ideal
 };
 
 int runCompare(const CompareOptions& o, std::ostream& out, std::ostream& err);

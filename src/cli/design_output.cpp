@@ -32,7 +32,7 @@ nlohmann::ordered_json setsJson(const std::vector<E<double>>& sets, const Units&
 }  // namespace
 
 nlohmann::ordered_json designWithInstalled(const std::string& text, const DesignSpec& spec, const CompensationModel&,
-                                           const OptimiseResult& r) {
+                                           const OptimiseResult& r, const std::vector<ChosenPart>* catalogue_parts) {
   nlohmann::ordered_json j = nlohmann::ordered_json::parse(text);
   nlohmann::ordered_json inst;
   // Elements whose optimum does nothing are not installed: the design gets the subset.
@@ -64,6 +64,11 @@ nlohmann::ordered_json designWithInstalled(const std::string& text, const Design
                         {"worst_case_peak_torque_Nm", r.peak_worst_case_Nm},
                         {"training_peak_torque_Nm", r.peak_training_Nm},
                         {"uncompensated_worst_case_peak_torque_Nm", r.peak_uncompensated_worst_case_Nm}};
+  if (catalogue_parts) {
+    nlohmann::ordered_json cp = nlohmann::ordered_json::array();
+    for (const ChosenPart& q : *catalogue_parts) cp.push_back({{"element", elementKey(q.element)}, {"id", q.id}});
+    inst["provenance"]["catalogue_parts"] = cp;
+  }
   if (!j.contains("compensation")) j["compensation"] = nlohmann::ordered_json::object();
   j["compensation"]["installed"] = inst;
   return j;

@@ -55,7 +55,13 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
   oo.progress = [&](const std::string&, int d, int t) { stage.update(d, t); };
   OptimiseContext ctx(platform, spec, training, so, oo);
   const OptimiseResult r = optimiseStrategy(ctx, strategy);
+  const bool catalogue_parts = o.parts == "catalogue";
+  BuildableChoice buildable;
+  if (catalogue_parts && r.summary.IsSolutionUsable()) buildable = chooseBuildable(ctx, r, builtinPartCatalogues());
   stage.finish();
+  // --out writes the buildable design when there is one (it is what gets built), else the ideal.
+  const bool write_buildable = buildable.evaluated;
+  const OptimiseResult& written = write_buildable ? buildable.result : r;
 
   auto history = [&](std::ostream& os) {
     os << fmt::format("{:>5} {:<11} {:>16} {:>18} {:>12} {:>12} {:>10} {:>9}\n", "round", "stage", "pool peak [N m]", "searched peak [N m]",
@@ -64,7 +70,7 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
       os << fmt::format("{:>5} {:<11} {:>16.8g} {:>18.8g} {:>12} {:>12} {:>10} {:>9.3f}\n", h.round, h.stage, h.pool_peak_Nm, h.searched_peak_Nm,
                         h.poses_added, h.working_rows, h.solver_iterations, h.seconds);
   };
-  nlohmann::ordered_json j = nlohmann::ordered_json::parse(optimiseResultJson(r, platform, spec));
+  nlohmann::ordered_json j = nlohmann::ordered_json::parse(optimiseResultJson(r, platform, spec, 2, &buildable, catalogue_parts));
   if (!r.summary.IsSolutionUsable()) {
     if (o.json) out << j.dump(2) << "\n";
     if (o.verbose) history(err);
@@ -75,9 +81,10 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
     return kExitSolver;
   }
   if (o.out_file) {
-    const nlohmann::ordered_json d = designWithInstalled(text, spec, model, r);
+    const nlohmann::ordered_json d = designWithInstalled(text, spec, model, written, write_buildable ? &buildable.parts : nullptr);
     writeFileAtomically(*o.out_file, d.dump(2) + "\n");
     j["design_file"] = *o.out_file;
+    j["design_written"] = write_buildable ? "buildable" : "ideal";
   }
   if (o.json) {
     out << j.dump(2) << "\n";
@@ -124,8 +131,11 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
   if (r.added_mass_kg > 0) out << fmt::format("added moving mass: {:.4g} kg; added inertia per crank: {:.4g} kg m^2\n", r.added_mass_kg, r.added_inertia_kgm2.maxCoeff());
   out << fmt::format("worst pose (--pose, {} and {}): {} leg {} payload \"{}\"\n", spec.units.length_name, spec.units.angle_name,
                      poseOffsetString(platform, r.worst.pose), r.worst.leg + 1, platform.loads[static_cast<std::size_t>(r.worst.load)].name);
+  if (const std::string b = buildableLine(spec, r, buildable); !b.empty()) out << b << "\n";
+  else if (!catalogue_parts) out << "parts: ideal (--parts ideal): no catalogue parts chosen\n";
   if (o.verbose) history(out);
-  if (o.out_file) out << "wrote " << *o.out_file << "\n";
+  if (o.out_file)
+    out << "wrote " << *o.out_file << (write_buildable ? " (the buildable design, with the catalogue parts above)" : buildable.needed ? " (the ideal design: no buildable one)" : "") << "\n";
   return kExitOk;
 }
 

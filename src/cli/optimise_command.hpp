@@ -16,6 +16,7 @@ struct OptimiseCliOptions {
   bool quiet = false;
   bool strict = false;  // refuse when too little of the workspace is reachable
   std::string search = "full";  // full or none
+  std::string parts = "catalogue";  // catalogue (also a buildable design from the part catalogues) or ideal
   bool verbose = false;         // print the summary's per-round history
 };
 

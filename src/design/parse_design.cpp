@@ -790,6 +790,45 @@ std::vector<TorsionPart> parseTorsionPartsList(const std::string& text, const st
   return out;
 }
 
+std::vector<ExtensionPart> parseExtensionPartsList(const std::string& text, const std::string& file_label) {
+  const detail::Json j = detail::parseJsonWithPaths(text, file_label);
+  const Cursor root(j, "", file_label);
+  root.requireObject();
+  root.allowOnlyKeys({"$schema", "format", "kind", "description", "parts"});
+  root.at("format").oneOf({"counterpoise-parts/1"});
+  root.at("kind").oneOf({"extension_spring"});
+  const Cursor ps = root.at("parts");
+  const std::size_t n = ps.arraySize(1, 100000);
+  std::vector<ExtensionPart> out;
+  std::set<std::string> ids;
+  for (std::size_t i = 0; i < n; ++i) {
+    const Cursor c = ps.at(i);
+    c.allowOnlyKeys({"id", "manufacturer", "part_number", "made_to_order", "material", "outer_diameter_mm", "wire_diameter_mm", "free_length_mm",
+                     "initial_tension_N", "rate_N_per_mm", "max_extension_mm", "max_load_N", "rate_tolerance_percent", "end_type", "source",
+                     "mean_diameter_mm", "active_coils", "shear_modulus_GPa"});
+    ExtensionPart p;
+    p.id = c.at("id").string();
+    if (!ids.insert(p.id).second) c.at("id").fail("expected a unique id; \"" + p.id + "\" repeats");
+    p.manufacturer = c.at("manufacturer").string();
+    p.made_to_order = c.at("made_to_order").boolean();
+    if (!c.at("part_number").raw().is_null()) p.part_number = c.at("part_number").string();
+    if (!p.made_to_order && p.part_number.empty()) c.at("part_number").fail("expected a part number for a catalogue entry (made_to_order false)");
+    p.rate_N_per_m = c.at("rate_N_per_mm").positive(1e3);
+    p.initial_tension_N = c.at("initial_tension_N").nonNegative();
+    p.free_length_m = c.at("free_length_mm").positive(1e-3);
+    p.max_extension_m = c.at("max_extension_mm").positive(1e-3);
+    p.max_load_N = c.at("max_load_N").positive();
+    if (!c.at("wire_diameter_mm").raw().is_null()) p.wire_diameter_m = c.at("wire_diameter_mm").positive(1e-3);
+    if (!c.at("outer_diameter_mm").raw().is_null()) p.outer_diameter_m = c.at("outer_diameter_mm").positive(1e-3);
+    if (c.has("rate_tolerance_percent") && !c.at("rate_tolerance_percent").raw().is_null())
+      p.rate_tolerance_percent = c.at("rate_tolerance_percent").nonNegative();
+    p.source = c.at("source").string();
+    if (p.source.empty()) c.at("source").fail("expected the source of the figures");
+    out.push_back(p);
+  }
+  return out;
+}
+
 std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::string& file_label) {
   const detail::Json j = detail::parseJsonWithPaths(text, file_label);
   const Cursor root(j, "", file_label);

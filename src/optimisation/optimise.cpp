@@ -389,7 +389,49 @@ void OptimiseContext::prepare() {
 
 // ---- One strategy ----------------------------------------------------------------------------
 
-OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, int thread_count) {
+RefitResult refitOnTraining(const OptimiseContext& ctx, const Strategy& strategy, const DesignSpec& spec, const CompensationParams& start,
+                            int threads) {
+  RefitResult out;
+  const CompensationModel model(ctx.platform(), spec, strategy);
+  const ParameterLayout layout(model);
+  const bool theta_rows = model.extension() || (model.torsion() && (model.torsion()->max_deflection_rad || model.torsion()->max_torque_Nm));
+  const ThetaPoints theta = spreadThetaPoints(ctx.thetaRange(), theta_rows ? 257 : 0);
+  double ts = 0;
+  for (std::size_t k = 0; k < ctx.training().torque_Nm.size(); ++k) ts = std::max(ts, ctx.training().torque_Nm[k].cwiseAbs().maxCoeff());
+  const RowScales scales{std::max(ts, 1e-300), ctx.platform().crank_length_m};
+  const RowEvaluator eval(model, layout, ctx.trainingPool(), theta, scales);
+  ExchangeOptions o = ctx.options().exchange;
+  o.threads = std::max(1, threads);
+  if (spec.compensation) {
+    o.inertia_weight_Nm_per_kgm2 = spec.compensation->inertia_weight_Nm_per_kgm2;
+    o.rms_weight = spec.compensation->rms_weight;
+    if (o.rms_weight > 0) {
+      const int n = static_cast<int>(ctx.trainingPool().size());
+      for (int j = 0; j < n; j += std::max(1, n / 2000)) o.rms_samples.push_back(j);
+    }
+  }
+  const std::vector<double> x0 = layout.pack(layout.clamp(start));
+  // The working set starts from the rows nearest to active at the start (as limits.cpp does): a
+  // refit moves little from the ideal optimum, so the exchange then needs few rounds.
+  WorkingSet ws;
+  seedWorkingSet(eval, ws);
+  {
+    const double t0 = poolPeak(eval, x0.data(), o.threads);
+    for (const auto& [v, r] : scanViolations(eval, x0.data(), t0, -0.02, static_cast<std::size_t>(8 * (layout.size() + 1)), o.threads)) ws.add(r);
+  }
+  const ExchangeResult r = exchangeIpopt(eval, ws, x0, o);
+  if (r.status != ExchangeStatus::Converged) {
+    out.message = r.message.empty() ? r.solver_status : r.message;
+    return out;
+  }
+  out.ok = true;
+  out.params = layout.unpack(r.x.data());
+  out.training_peak_Nm = poolPeak(eval, r.x.data(), o.threads);
+  return out;
+}
+
+OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, int thread_count, const DesignSpec* parts_spec,
+                                const CompensationParams* start) {
   const auto t_start = Clock::now();
   ctx.prepare();
   const OptimiseOptions& opt = ctx.options();
@@ -416,7 +458,8 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
     }
   }
 
-  Work w(ctx, strategy, ctx.spec());
+  const DesignSpec& spec = parts_spec ? *parts_spec : ctx.spec();
+  Work w(ctx, strategy, spec);
   const bool theta_rows = w.model.extension() || (w.model.torsion() && (w.model.torsion()->max_deflection_rad || w.model.torsion()->max_torque_Nm));
   w.theta = spreadThetaPoints(ctx.thetaRange(), theta_rows ? 257 : 0);
   double ts = 0;
@@ -503,7 +546,11 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
   if (!strategy.none() && any_free) {
     progress("solving " + strategy.name(), 0, 1);
     seedWorkingSet(eval, ws);
-    if (convex) {
+    if (start) {
+      x = w.layout.pack(w.layout.clamp(*start));
+      resolve_starts.push_back(x);
+      if (!resolve()) return fail(res.summary.termination, res.summary.message, res.summary.solver_status);
+    } else if (convex) {
       if (!resolve()) return fail(res.summary.termination, res.summary.message, res.summary.solver_status);
     } else {
       // Multi-start: the neutral parameters, each subset's optimum, and the convex part's global
@@ -549,7 +596,7 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
             for (double ar : values(eb.attach_radius_m, {0.5, 1.0}))
               for (double aa : values(eb.attach_angle_rad, {0.0, 0.5, 1.0})) {
                 throwIfInterrupted();
-                DesignSpec fixed = ctx.spec();
+                DesignSpec fixed = spec;
                 ExtensionSpringSpec& es = *fixed.compensation->extension;
                 pin(es.bounds.anchor_u_m, au);
                 pin(es.bounds.anchor_w_m, aw);
@@ -562,7 +609,7 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
         // The three best geometries again on the whole pool: each start then holds every row there.
         for (std::size_t k = 0; k < screened.size() && k < 3; ++k) {
           const CompensationParams g = w.layout.unpack(screened[k].second.data());
-          DesignSpec fixed = ctx.spec();
+          DesignSpec fixed = spec;
           ExtensionSpringSpec& es = *fixed.compensation->extension;
           pin(es.bounds.anchor_u_m, g.extension[0].anchor_u_m);
           pin(es.bounds.anchor_w_m, g.extension[0].anchor_w_m);
@@ -573,7 +620,7 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
         }
       } else if (strategy.central && w.model.central()) {
         for (double f : {0.0, 0.5, 1.0}) {
-          DesignSpec fixed = ctx.spec();
+          DesignSpec fixed = spec;
           pinCentral(fixed, f);
           if (const auto xc = convexAt(fixed, w.pool)) starts.push_back(*xc);
         }
@@ -866,7 +913,7 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
            std::max(c->bounds.preload_N.hi, 1e-9), "N");
   }
 
-  if (opt.bound_limits && any_free && !strategy.none() && res.summary.IsSolutionUsable()) {
+  if (opt.bound_limits && !parts_spec && any_free && !strategy.none() && res.summary.IsSolutionUsable()) {
     progress("limits " + strategy.name(), 0, 1);
     res.bound_limits = activeBoundLimits(ctx.platform(), ctx.spec(), strategy, w.pool, w.theta, scales, xo, x);
   }
@@ -889,7 +936,9 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
   // Never worse than a subset: when a subset's worst case is lower, that is the answer, provided
   // the elements it lacks can be left out (their least strength is zero). When the design forces
   // some strength on them, the subset's optimum is not a design of this strategy.
+  // Not with a parts design: the subsets are the ideal design's optima, not designs with these parts.
   for (const OptimiseResult& s : subsets) {
+    if (parts_spec) break;
     if (!s.summary.IsSolutionUsable()) continue;
     if (res.summary.IsSolutionUsable() && res.peak_worst_case_Nm <= s.peak_worst_case_Nm * (1 + 1e-6)) continue;
     const CompensationParams embedded = w.layout.clamp(embed(s.params, w.model));
@@ -926,7 +975,7 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
     res.peak_uncompensated_worst_case_Nm = ctx.uncompensated().peak_worst_case_Nm;
   }
   res.seconds = since(t_start);
-  ctx.remember(res);
+  if (!parts_spec) ctx.remember(res);
   return res;
 }
 

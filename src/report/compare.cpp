@@ -263,7 +263,8 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
 }  // namespace
 
 Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const WorkspaceSamples& training,
-                             const SampleOptions& sampling, const std::vector<MotorEntry>& catalogue, const OptimiseOptions& options) {
+                             const SampleOptions& sampling, const std::vector<MotorEntry>& catalogue, const OptimiseOptions& options,
+                             bool catalogue_parts) {
   Comparison cmp;
   cmp.samples = static_cast<int>(training.size());
   cmp.seed = sampling.seed;
@@ -279,6 +280,7 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   }
   const std::vector<Strategy> strategies = strategiesAllowed(spec);
   cmp.sized = spec.motors.has_value();
+  cmp.catalogue_parts = catalogue_parts;
   if (cmp.sized) cmp.motors = *spec.motors;
   OptimiseContext ctx(m, spec, training, sampling, options);
   ctx.prepare();
@@ -302,7 +304,7 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     });
   }
   const double I_dec = decoupledCrankInertia(m);
-  const std::vector<TorsionPart> torsion_parts = builtinTorsionParts();
+  const PartCatalogues part_catalogues = builtinPartCatalogues();
   DutyCycleTrace cycle;
   if (cmp.sized) {
     if (options.progress) options.progress("duty cycle", 0, 1);
@@ -316,15 +318,21 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     cmp.cycle_steps = static_cast<long long>(cycle.states.size());
     cmp.cycle_notes = cycle.notes;
   }
+  // Buildable designs: the strategies in parallel, one thread each (the choice never depends on it).
+  std::vector<BuildableChoice> buildable(strategies.size());
+  if (catalogue_parts) {
+    if (options.progress) options.progress("catalogue parts", 0, 1);
+    parallelChunks(static_cast<int>(strategies.size()), threads, [&](int b, int e, int) {
+      PartsOptions po;
+      po.threads = 1;
+      for (int k = b; k < e; ++k) buildable[static_cast<std::size_t>(k)] = chooseBuildable(ctx, results[static_cast<std::size_t>(k)], part_catalogues, po);
+    });
+  }
   for (std::size_t k = 0; k < strategies.size(); ++k) {
     StrategyRun run;
     run.result = results[k];
     fillRun(run, m, spec, training, I_dec, cmp, catalogue, cycle);
-    if (run.result.summary.IsSolutionUsable() && run.result.strategy.torsion &&
-        std::find(run.result.not_needed.begin(), run.result.not_needed.end(), ElementKind::Torsion) == run.result.not_needed.end()) {
-      const CompensationModel model(m, spec, run.result.strategy);
-      run.torsion_part = chooseTorsionPart(m, model, run.result.params, {&training, &ctx.validation(0), &ctx.validation(1)}, torsion_parts);
-    }
+    run.buildable = std::move(buildable[k]);
     cmp.runs.push_back(run);
   }
   // Best: among usable runs within kSimplerMargin (3 %) of the lowest worst case, the one with the
@@ -364,17 +372,44 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   return cmp;
 }
 
-std::string torsionPartLine(const DesignSpec& spec, const StrategyRun& r) {
-  const TorsionChoice& t = r.torsion_part;
-  const std::string s = r.result.strategy.name();
-  if (!t.evaluated) return "no catalogue torsion spring for " + s + ": " + t.note;
-  const double w = t.sampled_worst_case_Nm, wi = t.ideal_sampled_worst_case_Nm;
-  return fmt::format("catalogue torsion spring for {}: {} ({}), k = {:.4g} N m/rad, neutral at {:.4g} {}, {:.0f} % of its deflection used; "
-                     "worst case {:.4g} N m over the training and validation samples, against {:.4g} N m for the ideal spring there ({:+.1f} %; "
-                     "{} nearest parts tried, {} fit the swing; sampled only, no peak search)",
-                     s, t.id, t.made_to_order ? "made to order" : t.manufacturer + " " + t.part_number, t.rate_Nm_per_rad,
-                     t.neutral_angle_rad / spec.units.angle_rad, spec.units.angle_name, 100 * t.deflection_used, w, wi, wi > 0 ? 100 * (w / wi - 1) : 0.0,
-                     t.candidates, t.feasible);
+std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, const BuildableChoice& b) {
+  if (!b.needed) return "";
+  const std::string s = ideal.strategy.name();
+  if (!b.evaluated) return "no buildable " + s + " from the catalogue: " + b.note;
+  const double L = spec.units.length_m, A = spec.units.angle_rad;
+  const std::string& Ln = spec.units.length_name;
+  std::string parts;
+  for (const ChosenPart& p : b.parts) {
+    const std::string who = p.made_to_order ? "made to order" : p.manufacturer + " " + p.part_number;
+    if (p.element == ElementKind::Torsion) {
+      double t0 = 0;
+      if (!b.result.params.torsion.empty()) t0 = b.result.params.torsion[0].neutral_angle_rad;
+      parts += fmt::format("6 x torsion spring {} ({}), k = {:.4g} N m/rad, neutral at {:.4g} {}", p.id, who, p.rate, t0 / A, spec.units.angle_name);
+    } else {
+      parts += fmt::format("6 x extension spring {} ({}), k = {:.4g} N/m, initial tension {:.4g} N, free length {:.4g} {}", p.id, who, p.rate,
+                           p.initial_tension_N, p.free_length_m / L, Ln);
+      if (!b.result.params.extension.empty()) {
+        const ExtensionParams& e = b.result.params.extension[0];
+        parts += fmt::format("; anchor (u, w) = ({:.4g}, {:.4g}) {}, on the crank at {:.4g} {}, {:.4g} {}", e.anchor_u_m / L, e.anchor_w_m / L, Ln,
+                             e.attach_radius_m / L, Ln, e.attach_angle_rad / A, spec.units.angle_name);
+      }
+    }
+    parts += "; ";
+  }
+  const double w = b.result.peak_worst_case_Nm, wi = ideal.peak_worst_case_Nm;
+  std::string line = fmt::format("buildable {}: {}worst case {:.4g} N m against {:.4g} N m ideal ({:+.1f} %; {} candidates, {} re-solved, {} in full)", s, parts, w,
+                                 wi, wi > 0 ? 100 * (w / wi - 1) : 0.0, b.candidates, b.refits_ok, b.full_runs);
+  for (const std::string& l : b.left_ideal) line += "; " + l;
+  return line;
+}
+
+std::string buildableCell(const StrategyRun& r, int digits, double scale) {
+  const BuildableChoice& b = r.buildable;
+  if (!b.needed) return "-";
+  if (!b.evaluated) return "none";
+  bool ideal_left = false;
+  for (const std::string& l : b.left_ideal) ideal_left = ideal_left || l.rfind("central_spring", 0) == 0;
+  return fmt::format("{:.{}g}{}", scale * b.result.peak_worst_case_Nm, digits, ideal_left ? "*" : "");
 }
 
 std::string boundLimitLine(const DesignSpec& spec, const BoundLimit& l) {

@@ -5,126 +5,237 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 
+#include "counterpoise/design/interrupt.hpp"
 #include "counterpoise/design/parse.hpp"
+#include "counterpoise/optimisation/exchange.hpp"
 
 namespace counterpoise {
 
 extern const char* const kBuiltinTorsionPartsJson;
+extern const char* const kBuiltinExtensionPartsJson;
 
-std::vector<TorsionPart> builtinTorsionParts() { return parseTorsionPartsList(kBuiltinTorsionPartsJson, "designs/parts/torsion-springs.json (built in)"); }
+PartCatalogues builtinPartCatalogues() {
+  PartCatalogues c;
+  c.torsion = parseTorsionPartsList(kBuiltinTorsionPartsJson, "designs/parts/torsion-springs.json (built in)");
+  c.extension = parseExtensionPartsList(kBuiltinExtensionPartsJson, "designs/parts/extension-springs.json (built in)");
+  return c;
+}
 
-TorsionChoice chooseTorsionPart(const Platform& m, const CompensationModel& model, const CompensationParams& ideal,
-                                const std::vector<const WorkspaceSamples*>& sets, const std::vector<TorsionPart>& parts, int nearest) {
-  TorsionChoice c;
-  if (!model.strategy().torsion) return c;
-  if (model.sets() != 1) {
-    c.note = "the torsion springs are not shared by all six motors (sharing per_leg or per_pair): no part chosen";
-    return c;
+namespace {
+
+template <class P, class D>
+std::vector<const P*> nearestBy(const std::vector<P>& parts, int count, D dist) {
+  std::vector<std::pair<double, const P*>> order;
+  for (const P& p : parts) {
+    const double d = dist(p);
+    if (std::isfinite(d)) order.push_back({d, &p});
   }
-  if (parts.empty()) {
-    c.note = "the parts list is empty";
-    return c;
-  }
-  const double k_ideal = ideal.torsion[0].stiffness_Nm_per_rad;
-  if (!(k_ideal > 0)) {
-    c.note = "the ideal torsion spring has no rate: not needed";
-    return c;
-  }
-  // Per sample and payload case: total torque = a + theta0 * b (affine in the neutral angle), and
-  // the crank angles for the deflection limit.
-  std::vector<Vec6> a, b;
-  double th_min = std::numeric_limits<double>::infinity(), th_max = -th_min;
-  PoseData d;
-  CompensationParams p0 = ideal, p1 = ideal;
-  p0.torsion[0].neutral_angle_rad = 0;
-  p1.torsion[0].neutral_angle_rad = 1;
-  // With rate 1: the part's rate scales the spring's torque (k (theta - theta0) is linear in k).
-  p0.torsion[0].stiffness_Nm_per_rad = p1.torsion[0].stiffness_Nm_per_rad = 1;
-  CompensationParams pz = ideal;
-  pz.torsion[0].stiffness_Nm_per_rad = 0;
-  std::vector<Vec6> rest, s0, s1;  // the other elements, and the unit-rate spring at theta0 = 0 and 1
-  std::vector<std::size_t> first;  // index of each sample's first payload case in `rest`
-  for (const WorkspaceSamples* w : sets)
-    for (std::size_t k = 0; k < w->size(); ++k) {
-      const Pose& pose = w->samples[k].pose;
-      inverseKinematicsUnchecked(m, pose, d);
-      const Vec6 th = crankAngles(d);
-      th_min = std::min(th_min, th.minCoeff());
-      th_max = std::max(th_max, th.maxCoeff());
-      const Vec6 other = model.torques(d, pose, pz);
-      s0.push_back(model.torques(d, pose, p0) - other);
-      s1.push_back(model.torques(d, pose, p1) - other);
-      first.push_back(rest.size());
-      for (int l = 0; l < w->loads; ++l) rest.push_back(w->torque(k, l) + other);
-    }
-  if (rest.empty()) {
-    c.note = "no samples";
-    return c;
-  }
-  c.evaluated = true;
-  // The ideal optimum over the same samples.
-  auto worst = [&](double k, double t0) {
-    double best = 0;
-    for (std::size_t j = 0; j < first.size(); ++j) {
-      const Vec6 spring = k * (s0[j] + t0 * (s1[j] - s0[j]));
-      const std::size_t e = j + 1 < first.size() ? first[j + 1] : rest.size();
-      for (std::size_t q = first[j]; q < e; ++q) best = std::max(best, (rest[q] + spring).cwiseAbs().maxCoeff());
-    }
-    return best;
-  };
-  c.ideal_sampled_worst_case_Nm = worst(k_ideal, ideal.torsion[0].neutral_angle_rad);
-  // The nearest parts by rate.
-  std::vector<const TorsionPart*> order;
-  for (const TorsionPart& p : parts) order.push_back(&p);
-  auto dist = [&](const TorsionPart* p) { return std::abs(std::log(p->rate_Nm_per_rad / k_ideal)); };
-  const std::size_t take = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, nearest)), order.size());
-  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(take), order.end(), [&](const TorsionPart* x, const TorsionPart* y) {
-    return dist(x) < dist(y) || (dist(x) == dist(y) && x->id < y->id);
+  const std::size_t take = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, count)), order.size());
+  std::partial_sort(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(take), order.end(), [](const auto& a, const auto& b) {
+    return a.first < b.first || (a.first == b.first && a.second->id < b.second->id);
   });
+  std::vector<const P*> out;
+  for (std::size_t k = 0; k < take; ++k) out.push_back(order[k].second);
+  return out;
+}
+
+bool needed(const OptimiseResult& r, ElementKind k) {
+  return r.strategy.has(k) && std::find(r.not_needed.begin(), r.not_needed.end(), k) == r.not_needed.end();
+}
+
+// One candidate design: the parts it uses and the design with their figures pinned.
+struct Candidate {
+  std::vector<ChosenPart> parts;
+  std::unique_ptr<DesignSpec> spec;
+  RefitResult refit;
+  std::string label() const {
+    std::string s;
+    for (const ChosenPart& p : parts) s += (s.empty() ? "" : " + ") + p.id;
+    return s;
+  }
+};
+
+ChosenPart chosen(const TorsionPart& p) {
+  ChosenPart c;
+  c.element = ElementKind::Torsion;
+  c.id = p.id;
+  c.manufacturer = p.manufacturer;
+  c.part_number = p.part_number;
+  c.source = p.source;
+  c.made_to_order = p.made_to_order;
+  c.rate = p.rate_Nm_per_rad;
+  c.max_deflection_rad = p.max_deflection_rad;
+  c.max_torque_Nm = p.max_torque_Nm;
+  return c;
+}
+
+ChosenPart chosen(const ExtensionPart& p) {
+  ChosenPart c;
+  c.element = ElementKind::Extension;
+  c.id = p.id;
+  c.manufacturer = p.manufacturer;
+  c.part_number = p.part_number;
+  c.source = p.source;
+  c.made_to_order = p.made_to_order;
+  c.rate = p.rate_N_per_m;
+  c.initial_tension_N = p.initial_tension_N;
+  c.free_length_m = p.free_length_m;
+  c.max_extension_m = p.max_extension_m;
+  c.tolerance_percent = p.rate_tolerance_percent;
+  return c;
+}
+
+}  // namespace
+
+std::vector<const TorsionPart*> nearestTorsionParts(const std::vector<TorsionPart>& parts, double k_ideal, int count) {
+  if (!(k_ideal > 0)) return {};
+  return nearestBy(parts, count, [&](const TorsionPart& p) { return std::abs(std::log(p.rate_Nm_per_rad / k_ideal)); });
+}
+
+std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<ExtensionPart>& parts, const ExtensionSpringSpec& design,
+                                                        const ExtensionParams& ideal, double x_min, double x_max, int count) {
+  // The ideal's force at the ends of its travel; a part placed (by its anchor) so that its
+  // extension at the shortest length is x0 gives IT + k x0 and IT + k (x0 + travel). The x0 in
+  // [0, max_extension - travel] that matches best: e1 = a + k x0, e2 = b + k x0 have the same
+  // slope, so max(|e1|, |e2|) is least at k x0 = -(a + b) / 2, clamped.
+  const double travel = std::max(0.0, x_max - x_min);
+  const double f_lo = ideal.initial_tension_N + ideal.stiffness_N_per_m * x_min;
+  const double f_hi = ideal.initial_tension_N + ideal.stiffness_N_per_m * x_max;
+  const double scale = std::max({std::abs(f_lo), std::abs(f_hi), 1e-12});
+  const Bound& l0 = design.bounds.free_length_m;
+  return nearestBy(parts, count, [&](const ExtensionPart& p) {
+    if (p.free_length_m < l0.lo || p.free_length_m > l0.hi) return std::numeric_limits<double>::infinity();
+    const double a = p.initial_tension_N - f_lo, b = p.initial_tension_N + p.rate_N_per_m * travel - f_hi;
+    // A part shorter in travel than the ideal (its mounting may still shorten the travel; the
+    // re-solve decides) is placed at x0 = 0.
+    const double x0 = std::clamp(-(a + b) / (2 * p.rate_N_per_m), 0.0, std::max(0.0, p.max_extension_m - travel));
+    return std::max(std::abs(a + p.rate_N_per_m * x0), std::abs(b + p.rate_N_per_m * x0)) / scale;
+  });
+}
+
+DesignSpec withTorsionPart(const DesignSpec& spec, const TorsionPart& part) {
+  DesignSpec s = spec;
+  TorsionSpringSpec& t = *s.compensation->torsion;
+  t.bounds.stiffness_Nm_per_rad = Bound{part.rate_Nm_per_rad, part.rate_Nm_per_rad};
+  t.max_deflection_rad = part.max_deflection_rad;
+  t.max_torque_Nm = part.max_torque_Nm;
+  return s;
+}
+
+DesignSpec withExtensionPart(const DesignSpec& spec, const ExtensionPart& part) {
+  DesignSpec s = spec;
+  ExtensionSpringSpec& e = *s.compensation->extension;
+  e.bounds.stiffness_N_per_m = Bound{part.rate_N_per_m, part.rate_N_per_m};
+  e.bounds.free_length_m = Bound{part.free_length_m, part.free_length_m};
+  e.bounds.initial_tension_N = Bound{part.initial_tension_N, part.initial_tension_N};
+  e.max_extension_m = part.max_extension_m;
+  return s;
+}
+
+BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& ideal, const PartCatalogues& cats, const PartsOptions& options) {
+  BuildableChoice c;
+  const Strategy& s = ideal.strategy;
+  if (!ideal.summary.IsSolutionUsable() || s.none()) return c;
+  const bool torsion = needed(ideal, ElementKind::Torsion), extension = needed(ideal, ElementKind::Extension);
+  if (needed(ideal, ElementKind::Counterweight)) c.left_ideal.push_back("counterweight: a machined mass, made to the optimum (no catalogue)");
+  if (needed(ideal, ElementKind::Central))
+    c.left_ideal.push_back("central_spring: kept ideal; no catalogue choice for the central spring (docs/report.md section 4.4)");
+  if (!torsion && !extension) return c;
+  c.needed = true;
+  const CompensationModel model(ctx.platform(), ctx.spec(), s);
+  if (model.sets() != 1) {
+    c.note = "the crank springs are not shared by all six motors (sharing per_leg or per_pair): no catalogue part chosen";
+    return c;
+  }
+
+  // Candidates per element, then every combination of them (one element in the shipped strategies).
+  std::vector<const TorsionPart*> tp;
+  std::vector<const ExtensionPart*> ep;
+  if (torsion) {
+    tp = nearestTorsionParts(cats.torsion, ideal.params.torsion[0].stiffness_Nm_per_rad, options.nearest);
+    if (tp.empty()) {
+      c.note = "no torsion spring in the catalogue";
+      return c;
+    }
+  }
+  if (extension) {
+    // The ideal spring's travel: its extension over each leg's crank-angle range in the workspace.
+    const ExtensionParams& e = ideal.params.extension[0];
+    double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
+    for (const auto& [lo, hi] : ctx.thetaRange())
+      for (int k = 0; k <= 256; ++k) {
+        const double x = extensionLength(e, lo + (hi - lo) * k / 256.0) - e.free_length_m;
+        x_min = std::min(x_min, x);
+        x_max = std::max(x_max, x);
+      }
+    ep = nearestExtensionParts(cats.extension, *model.extension(), e, std::max(0.0, x_min), x_max, options.nearest);
+    if (ep.empty()) {
+      c.note = "no extension spring in the catalogue has its free length within the design's bounds";
+      return c;
+    }
+  }
+  std::vector<Candidate> cands;
+  const std::size_t nt = torsion ? tp.size() : 1, ne = extension ? ep.size() : 1;
+  for (std::size_t a = 0; a < nt; ++a)
+    for (std::size_t b = 0; b < ne; ++b) {
+      Candidate cd;
+      DesignSpec spec = ctx.spec();
+      if (torsion) {
+        spec = withTorsionPart(spec, *tp[a]);
+        cd.parts.push_back(chosen(*tp[a]));
+      }
+      if (extension) {
+        spec = withExtensionPart(spec, *ep[b]);
+        cd.parts.push_back(chosen(*ep[b]));
+      }
+      cd.spec = std::make_unique<DesignSpec>(std::move(spec));
+      cands.push_back(std::move(cd));
+    }
+  c.candidates = static_cast<int>(cands.size());
+
+  // Rank: a warm re-solve on the training samples each, in parallel.
+  const int threads = options.threads > 0 ? options.threads : ctx.threads();
+  parallelChunks(static_cast<int>(cands.size()), threads, [&](int b, int e, int) {
+    for (int q = b; q < e; ++q) {
+      throwIfInterrupted();
+      Candidate& cd = cands[static_cast<std::size_t>(q)];
+      cd.refit = refitOnTraining(ctx, s, *cd.spec, ideal.params, 1);
+    }
+  });
+  std::vector<int> ok;
+  for (int q = 0; q < static_cast<int>(cands.size()); ++q)
+    if (cands[static_cast<std::size_t>(q)].refit.ok) ok.push_back(q);
+  c.refits_ok = static_cast<int>(ok.size());
+  if (ok.empty()) {
+    c.note = "none of the " + std::to_string(cands.size()) + " nearest catalogue parts fits: " + cands[0].label() + ": " + cands[0].refit.message;
+    return c;
+  }
+  std::stable_sort(ok.begin(), ok.end(), [&](int a, int b) {
+    return cands[static_cast<std::size_t>(a)].refit.training_peak_Nm < cands[static_cast<std::size_t>(b)].refit.training_peak_Nm;
+  });
+
+  // The best few in full (peak search, limits everywhere); the best usable worst case wins.
   double best = std::numeric_limits<double>::infinity();
-  std::string why_none;
-  for (std::size_t q = 0; q < take; ++q) {
-    const TorsionPart& part = *order[q];
-    ++c.candidates;
-    // Every sample's deflection |theta - theta0| within the part's limit: theta0 in [th_max - D, th_min + D].
-    const double D = std::min(part.max_deflection_rad, part.max_torque_Nm / part.rate_Nm_per_rad);
-    const double lo = th_max - D, hi = th_min + D;
-    if (lo > hi) {
-      if (why_none.empty())
-        why_none = fmt::format("the nearest parts deflect too little for the cranks' swing over the workspace ({:.3g} deg; {} allows {:.3g} deg)",
-                               (th_max - th_min) * 180 / M_PI, part.id, 2 * D * 180 / M_PI);
+  std::string last_failure;
+  for (std::size_t k = 0; k < ok.size() && static_cast<int>(k) < std::max(1, options.full_runs); ++k) {
+    throwIfInterrupted();
+    Candidate& cd = cands[static_cast<std::size_t>(ok[k])];
+    OptimiseResult r = optimiseStrategy(ctx, s, threads, cd.spec.get(), &cd.refit.params);
+    ++c.full_runs;
+    if (!r.summary.IsSolutionUsable()) {
+      last_failure = cd.label() + ": " + toString(r.summary.termination) + (r.summary.message.empty() ? "" : " (" + r.summary.message + ")");
       continue;
     }
-    ++c.feasible;
-    // Ternary search of the convex largest |torque| on [lo, hi], to 1e-9 rad.
-    double x0 = lo, x1 = hi;
-    for (int it = 0; it < 100 && x1 - x0 > 1e-9; ++it) {
-      const double m1 = x0 + (x1 - x0) / 3, m2 = x1 - (x1 - x0) / 3;
-      if (worst(part.rate_Nm_per_rad, m1) <= worst(part.rate_Nm_per_rad, m2))
-        x1 = m2;
-      else
-        x0 = m1;
-    }
-    const double t0 = 0.5 * (x0 + x1), w = worst(part.rate_Nm_per_rad, t0);
-    if (w < best) {
-      best = w;
-      c.id = part.id;
-      c.manufacturer = part.manufacturer;
-      c.part_number = part.part_number;
-      c.source = part.source;
-      c.made_to_order = part.made_to_order;
-      c.rate_Nm_per_rad = part.rate_Nm_per_rad;
-      c.neutral_angle_rad = t0;
-      c.max_deflection_rad = D;
-      c.deflection_used = std::max(std::abs(th_max - t0), std::abs(th_min - t0)) / D;
-      c.sampled_worst_case_Nm = w;
+    if (r.peak_worst_case_Nm < best) {
+      best = r.peak_worst_case_Nm;
+      c.result = std::move(r);
+      c.parts = cd.parts;
+      c.evaluated = true;
     }
   }
-  if (c.feasible == 0) {
-    c.evaluated = false;
-    c.note = why_none;
-  }
+  if (!c.evaluated) c.note = "the full optimisation with the best-ranked parts failed: " + last_failure;
   return c;
 }
 

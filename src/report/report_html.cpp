@@ -379,7 +379,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
                    1e3 * best.result.peak_worst_case_Nm, best.result.reductionPercent(), 1e3 * best.result.peak_uncompensated_worst_case_Nm);
   h += "<div>Parts:</div><ul>";
   for (const auto& p : best.parts) h += "<li>" + esc(p) + "</li>";
-  if (best.torsion_part.evaluated || !best.torsion_part.note.empty()) h += "<li>" + esc(torsionPartLine(*in.spec, best)) + "</li>";
+  if (const std::string b = buildableLine(*in.spec, best.result, best.buildable); !b.empty()) h += "<li>" + esc(b) + "</li>";
   h += "</ul>";
   if (c.sized && c.cycle_ok)
     h += "<div class=\"big\">Motor: " +
@@ -402,18 +402,25 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
   h += "<p class=\"note\">" + std::string(c.has_task && !c.task_inside ? "<b>" : "") + esc(reachabilitySentence(c)) +
        (c.has_task && !c.task_inside ? "</b>" : "") + "</p>\n";
   h += "<h2>Strategies</h2><div class=\"grid\">" + peakBars(c) + "</div>\n";
-  h += "<table><tr><th>strategy</th><th>status</th><th>worst case [mN m]</th><th>reduction</th><th>RMS [mN m]</th><th>added moving mass [g]</th><th>added inertia per crank [kg m&sup2;]</th>";
+  h += "<table><tr><th>strategy</th><th>status</th><th>worst case [mN m]</th><th>buildable [mN m]</th><th>reduction</th><th>RMS [mN m]</th><th>added moving mass [g]</th><th>added inertia per crank [kg m&sup2;]</th>";
   if (c.sized) h += "<th>motor</th>";
   h += "</tr>\n";
   for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
-    h += fmt::format("<tr{}><td>{}</td><td>{}</td><td>{:.4g}</td><td>{:.1f} %</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.3g}</td>", k == c.best ? " class=\"best\"" : "",
-                     esc(r.result.strategy.name()), esc(toString(r.result.summary.termination)), 1e3 * r.result.peak_worst_case_Nm, r.result.reductionPercent(),
+    h += fmt::format("<tr{}><td>{}</td><td>{}</td><td>{:.4g}</td><td>{}</td><td>{:.1f} %</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.3g}</td>", k == c.best ? " class=\"best\"" : "",
+                     esc(r.result.strategy.name()), esc(toString(r.result.summary.termination)), 1e3 * r.result.peak_worst_case_Nm,
+                     esc(c.catalogue_parts ? buildableCell(r, 4, 1e3) : std::string("off")), r.result.reductionPercent(),
                      1e3 * r.rms_Nm, 1e3 * r.result.added_mass_kg, r.result.added_inertia_kgm2.maxCoeff());
     if (c.sized) h += "<td>" + esc(motorLabel(c, r)) + "</td>";
     h += "</tr>\n";
   }
-  h += "</table>\n<h2>What limits each design</h2><p class=\"note\">The bounds each optimum sits on that cost torque, biggest effect first (at most "
+  h += "</table>\n<p class=\"note\">";
+  h += c.catalogue_parts ? "<b>buildable</b>: the worst case with catalogue springs and their mounting re-optimised; - nothing to buy; none: no catalogue part fits; "
+                           "* the central spring stays ideal. The parts:</p><ul>"
+                         : "<b>buildable</b>: off (--parts ideal): every figure is for ideal parts.</p><ul>";
+  for (const StrategyRun& r : c.runs)
+    if (const std::string b = buildableLine(*in.spec, r.result, r.buildable); !b.empty()) h += "<li>" + esc(b) + "</li>";
+  h += "</ul>\n<h2>What limits each design</h2><p class=\"note\">The bounds each optimum sits on that cost torque, biggest effect first (at most "
        "three): each is relaxed by 10 % and the strategy re-solved on the same poses. Bounds it sits on at no cost follow by name. A bound that costs much is worth opening up in the design file.</p><ul>";
   for (const StrategyRun& r : c.runs) {
     if (!r.result.summary.IsSolutionUsable() || r.result.strategy.none()) continue;

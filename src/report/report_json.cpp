@@ -108,6 +108,62 @@ OJson optimiseJsonObject(const OptimiseResult& r, const Platform& platform, cons
   return j;
 }
 
+OJson nullable(double v, bool present) { return present ? OJson(v) : OJson(nullptr); }
+
+// The buildable design (parts.hpp): null when the optimum needs no catalogue part or parts were
+// not chosen (--parts ideal).
+OJson buildableJson(const OptimiseResult& ideal, const BuildableChoice* b, const Platform& platform, const DesignSpec& spec, bool with_seconds) {
+  if (!b || !b->needed) return OJson(nullptr);
+  OJson o;
+  o["evaluated"] = b->evaluated;
+  o["note"] = b->note;
+  OJson parts = OJson::array();
+  for (const ChosenPart& p : b->parts) {
+    const bool t = p.element == ElementKind::Torsion;
+    parts.push_back({{"element", elementKey(p.element)},
+                     {"id", p.id},
+                     {"manufacturer", p.manufacturer},
+                     {"part_number", p.part_number.empty() ? OJson(nullptr) : OJson(p.part_number)},
+                     {"made_to_order", p.made_to_order},
+                     {"rate_Nm_per_rad", nullable(p.rate, t)},
+                     {"max_deflection_rad", nullable(p.max_deflection_rad, t)},
+                     {"max_torque_Nm", nullable(p.max_torque_Nm, t)},
+                     {"rate_N_per_m", nullable(p.rate, !t)},
+                     {"initial_tension_N", nullable(p.initial_tension_N, !t)},
+                     {"free_length_m", nullable(p.free_length_m, !t)},
+                     {"max_extension_m", nullable(p.max_extension_m, !t)},
+                     {"rate_tolerance_percent", nullable(p.tolerance_percent, p.tolerance_percent > 0)},
+                     {"source", p.source}});
+  }
+  o["parts"] = parts;
+  o["left_ideal"] = b->left_ideal;
+  o["candidates"] = b->candidates;
+  o["refits_ok"] = b->refits_ok;
+  o["full_runs"] = b->full_runs;
+  o["ideal_worst_case_Nm"] = ideal.peak_worst_case_Nm;
+  if (b->evaluated) {
+    const OptimiseResult& r = b->result;
+    o["status"] = toString(r.summary.termination);
+    o["peak_torque_Nm"] = {{"worst_case", r.peak_worst_case_Nm}, {"training", r.peak_training_Nm}};
+    o["change_percent"] = ideal.peak_worst_case_Nm > 0 ? 100 * (r.peak_worst_case_Nm / ideal.peak_worst_case_Nm - 1) : 0.0;
+    o["reduction_percent"] = r.reductionPercent();
+    o["parameters"] = parametersJson(r);
+    o["per_motor_peak_Nm"] = vec6(r.per_motor_peak_Nm);
+    OJson lim = OJson::array();
+    for (const LimitMargin& l : r.limits)
+      lim.push_back({{"limit", l.limit}, {"margin", l.margin}, {"unit", l.unit}, {"relative", l.relative}, {"holds", l.holds}});
+    o["limit_margins"] = lim;
+    o["worst_pose"] = {{"pose", poseOffsetString(platform, r.worst.pose)},
+                       {"pose_units", spec.units.length_name + "," + spec.units.angle_name},
+                       {"leg", r.worst.leg + 1},
+                       {"payload", platform.loads[static_cast<std::size_t>(r.worst.load)].name},
+                       {"motor_torque_Nm", r.worst.torque_Nm},
+                       {"found_in", r.worst.found_in}};
+    if (with_seconds) o["seconds"] = r.seconds;
+  }
+  return o;
+}
+
 std::string strategyLabel(const Comparison& c, int k) {
   return c.runs[static_cast<std::size_t>(k)].result.strategy.name() + (k == c.best ? " (best)" : "");
 }
@@ -122,8 +178,12 @@ std::string poseOffsetString(const Platform& m, const Pose& pose) {
   return buf;
 }
 
-std::string optimiseResultJson(const OptimiseResult& r, const Platform& platform, const DesignSpec& spec, int indent) {
-  return optimiseJsonObject(r, platform, spec, true).dump(indent);
+std::string optimiseResultJson(const OptimiseResult& r, const Platform& platform, const DesignSpec& spec, int indent, const BuildableChoice* buildable,
+                               bool catalogue_parts) {
+  OJson j = optimiseJsonObject(r, platform, spec, true);
+  j["parts_choice"] = catalogue_parts ? "catalogue" : "ideal";
+  j["buildable"] = buildableJson(r, buildable, platform, spec, true);
+  return j.dump(indent);
 }
 
 std::string compareJson(const ReportInputs& in) {
@@ -144,6 +204,8 @@ std::string compareJson(const ReportInputs& in) {
   OJson runs = OJson::array();
   for (const StrategyRun& r : c.runs) {
     OJson o = optimiseJsonObject(r.result, m, *in.spec, false);  // no timings: the report is reproducible
+    o["parts_choice"] = c.catalogue_parts ? "catalogue" : "ideal";
+    o["buildable"] = buildableJson(r.result, &r.buildable, m, *in.spec, false);
     o["rms_torque_Nm"] = r.rms_Nm;
     o["rms_per_motor_Nm"] = vec6(r.rms_per_motor_Nm);
     OJson sp = OJson::object();
@@ -155,23 +217,6 @@ std::string compareJson(const ReportInputs& in) {
                               {"push_force_min_N", r.springs.central_force_min_N}, {"push_force_max_N", r.springs.central_force_max_N}};
     o["springs"] = sp;
     o["parts"] = r.parts;
-    if (r.result.strategy.torsion) {
-      const TorsionChoice& t = r.torsion_part;
-      o["torsion_part"] = {{"evaluated", t.evaluated},
-                           {"id", t.evaluated ? OJson(t.id) : OJson(nullptr)},
-                           {"manufacturer", t.evaluated ? OJson(t.manufacturer) : OJson(nullptr)},
-                           {"part_number", t.evaluated && !t.part_number.empty() ? OJson(t.part_number) : OJson(nullptr)},
-                           {"made_to_order", t.made_to_order},
-                           {"rate_Nm_per_rad", t.rate_Nm_per_rad},
-                           {"neutral_angle_rad", t.neutral_angle_rad},
-                           {"max_deflection_rad", t.max_deflection_rad},
-                           {"deflection_used", t.deflection_used},
-                           {"sampled_worst_case_Nm", t.sampled_worst_case_Nm},
-                           {"ideal_sampled_worst_case_Nm", t.ideal_sampled_worst_case_Nm},
-                           {"candidates", t.candidates},
-                           {"feasible", t.feasible},
-                           {"note", t.note}};
-    }
     if (c.sized) {
       o["sizing"] = {{"peak_holding_torque_Nm", r.result.peak_worst_case_Nm},
                      {"rms_torque_most_loaded_motor_Nm", r.rms_per_motor_Nm.maxCoeff()},
@@ -256,7 +301,7 @@ std::string compareMarkdown(const ReportInputs& in) {
                    best.result.peak_uncompensated_worst_case_Nm);
   s += "Parts:\n\n";
   for (const auto& p : best.parts) s += "- " + p + "\n";
-  if (best.torsion_part.evaluated || !best.torsion_part.note.empty()) s += "- " + torsionPartLine(*in.spec, best) + "\n";
+  if (const std::string b = buildableLine(*in.spec, best.result, best.buildable); !b.empty()) s += "- " + b + "\n";
   if (c.sized && c.cycle_ok)
     s += "\nMotor, on the " + c.cycle_name + ": " +
          (best.duty.fits ? fmt::format("**{}** (the motion raises the torque {:.1f} % over the worst holding torque; it uses {:.0f} % of its peak and {:.0f} % of its continuous envelope)",
@@ -271,13 +316,16 @@ std::string compareMarkdown(const ReportInputs& in) {
                 : fmt::format("\n{} workspace samples (seed {}). **Search off (--search none): every peak is over the training samples only and "
                               "can read low.**\n\n", c.samples, c.seed);
   s += reachabilitySentence(c) + "\n\n";
-  s += "## Strategies\n\n| strategy | status | peak on training samples [N m] | worst case [N m] | reduction [%] | RMS [N m] | added mass [kg] | added inertia per crank [kg m^2] |\n|---|---|---|---|---|---|---|---|\n";
+  s += "## Strategies\n\n| strategy | status | peak on training samples [N m] | worst case [N m] | buildable [N m] | reduction [%] | RMS [N m] | added mass [kg] | added inertia per crank [kg m^2] |\n|---|---|---|---|---|---|---|---|---|\n";
   for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
-    s += fmt::format("| {} | {} | {:.4g} | {:.4g} | {:.1f} | {:.4g} | {:.4g} | {:.4g} |\n", strategyLabel(c, k), toString(r.result.summary.termination),
-                     r.result.peak_training_Nm, r.result.peak_worst_case_Nm, r.result.reductionPercent(), r.rms_Nm,
-                     r.result.added_mass_kg, r.result.added_inertia_kgm2.maxCoeff());
+    s += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} | {:.1f} | {:.4g} | {:.4g} | {:.4g} |\n", strategyLabel(c, k), toString(r.result.summary.termination),
+                     r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 4) : std::string("off"),
+                     r.result.reductionPercent(), r.rms_Nm, r.result.added_mass_kg, r.result.added_inertia_kgm2.maxCoeff());
   }
+  s += c.catalogue_parts ? "\n*buildable*: the worst case with catalogue springs and their mounting re-optimised (section \"Parts per strategy\"); - nothing to buy; "
+                           "none: no catalogue part fits; \\* the central spring stays ideal.\n"
+                         : "\n*buildable*: off (`--parts ideal`): every figure is for ideal parts.\n";
   s += "\n## Parts per strategy\n\n";
   for (const StrategyRun& r : c.runs) {
     s += "- **" + r.result.strategy.name() + "**: ";
@@ -289,6 +337,7 @@ std::string compareMarkdown(const ReportInputs& in) {
       s += fmt::format(" (central spring length {:.4g}-{:.4g} mm, push {:.4g}-{:.4g} N)", 1e3 * r.springs.central_length_min_m,
                        1e3 * r.springs.central_length_max_m, r.springs.central_force_min_N, r.springs.central_force_max_N);
     s += "\n";
+    if (const std::string b = buildableLine(*in.spec, r.result, r.buildable); !b.empty()) s += "  - " + b + "\n";
   }
   s += "\n## What limits each design\n\nThe bounds each optimum sits on that cost torque, biggest effect first (at most three): each is "
        "relaxed by 10 % and the strategy re-solved on the same poses (training samples plus the searched peaks). Bounds it sits on at no cost "
@@ -350,22 +399,25 @@ std::string compareText(const ReportInputs& in) {
   const Comparison& c = *in.comparison;
   std::string s = fmt::format("counterpoise compare: {} ({} samples, seed {})\n", in.platform->name, c.samples, c.seed);
   s += reachabilitySentence(c) + "\n";
-  s += fmt::format("{:<34} {:>14} {:>14} {:>10} {:>10} {:>10}  {}\n", "strategy", "training [N m]", "worst case", "reduction", "RMS", "mass [kg]",
-                   c.sized ? "motor" : "");
+  s += fmt::format("{:<34} {:>14} {:>14} {:>11} {:>10} {:>10} {:>10}  {}\n", "strategy", "training [N m]", "worst case", "buildable", "reduction", "RMS",
+                   "mass [kg]", c.sized ? "motor" : "");
   for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
     const bool ok = r.result.summary.IsSolutionUsable();
-    s += fmt::format("{:<34} {:>14.5g} {:>14.5g} {:>9.1f}% {:>10.4g} {:>10.4g}  {}\n",
+    s += fmt::format("{:<34} {:>14.5g} {:>14.5g} {:>11} {:>9.1f}% {:>10.4g} {:>10.4g}  {}\n",
                      (k == c.best ? "* " : "  ") + r.result.strategy.name() + (ok ? "" : std::string(" (") + toString(r.result.summary.termination) + ")"),
-                     r.result.peak_training_Nm, r.result.peak_worst_case_Nm, r.result.reductionPercent(), r.rms_Nm,
-                     r.result.added_mass_kg, motorLabel(c, r));
+                     r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 5) : std::string("off"),
+                     r.result.reductionPercent(), r.rms_Nm, r.result.added_mass_kg, motorLabel(c, r));
   }
+  s += c.catalogue_parts ? "buildable: the worst case with catalogue springs, mounting re-optimised (parts below); - nothing to buy; none: no catalogue part fits; "
+                           "* the central spring stays ideal\n"
+                         : "buildable: off (--parts ideal): every figure is for ideal parts\n";
   if (!c.search) s += "search off (--search none): the peaks are over the training samples only and can read low\n";
   const StrategyRun& best = c.runs[static_cast<std::size_t>(c.best)];
   s += "best: " + best.result.strategy.name() + "\n";
   for (const auto& p : best.parts) s += "  " + p + "\n";
   for (const StrategyRun& r : c.runs)
-    if (!r.torsion_part.note.empty() || r.torsion_part.evaluated) s += "  " + torsionPartLine(*in.spec, r) + "\n";
+    if (const std::string b = buildableLine(*in.spec, r.result, r.buildable); !b.empty()) s += "  " + b + "\n";
   if (c.sized && !best.motor.fits) s += "  motor: " + best.motor.reason + "\n";
   s += "what limits each strategy (its costliest active bounds, at most three, each relaxed by 10 % and re-solved):\n";
   for (const StrategyRun& r : c.runs) {

@@ -20,6 +20,8 @@ StateSpec loadStateFile(const std::string& path);
 std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::string& file_label);
 // Torsion-spring parts list (designs/parts/torsion-springs.json, counterpoise-parts/1).
 std::vector<TorsionPart> parseTorsionPartsList(const std::string& text, const std::string& file_label);
+// Extension-spring parts list (designs/parts/extension-springs.json, counterpoise-parts/1).
+std::vector<ExtensionPart> parseExtensionPartsList(const std::string& text, const std::string& file_label);
 // Torque of a piecewise-linear envelope at a speed (0 beyond its last point).
 double envelopeTorqueAt(const std::vector<EnvelopePoint>& envelope, double speed_rad_s);
 

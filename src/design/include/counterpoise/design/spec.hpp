@@ -337,6 +337,18 @@ struct TorsionPart {
   std::string source;
 };
 
+// One helical extension spring from a parts list (designs/parts/extension-springs.json), SI.
+// Force at extension x (beyond the free length): initial_tension_N + rate_N_per_m x, for
+// 0 <= x <= max_extension_m.
+struct ExtensionPart {
+  std::string id, manufacturer, part_number;  // part_number empty when made to order
+  bool made_to_order = false;
+  double rate_N_per_m = 0, initial_tension_N = 0, free_length_m = 0, max_extension_m = 0, max_load_N = 0;
+  double wire_diameter_m = 0, outer_diameter_m = 0;
+  double rate_tolerance_percent = 0;  // 0 when the source states none
+  std::string source;
+};
+
 struct DesignSpec {
   std::string source_file;   // as given on the command line
   std::string name;

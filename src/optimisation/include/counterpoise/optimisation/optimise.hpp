@@ -160,8 +160,25 @@ class OptimiseContext {
 unsigned validationSeed(unsigned seed, int which);
 
 // Optimises one strategy (its subsets first, when the context has not run them yet) on `threads`
-// threads (0: the context's).
-OptimiseResult optimiseStrategy(OptimiseContext& context, const Strategy& strategy, int threads = 0);
+// threads (0: the context's). With `parts_spec` (the design with some parameters pinned to a real
+// part's figures, parts.hpp) it optimises that design on the context's samples instead: the result
+// is not remembered for other strategies and its active bounds are not re-solved.
+// With `start` as well, stage 1 is one exchange solve from it (a refit's optimum) instead of the
+// multi-start.
+OptimiseResult optimiseStrategy(OptimiseContext& context, const Strategy& strategy, int threads = 0,
+                                const DesignSpec* parts_spec = nullptr, const CompensationParams* start = nullptr);
+
+// One warm re-solve of a strategy on the training samples alone, for a design whose bounds differ
+// from the context's (a real part's figures pinned): Ipopt from `start` (clamped into the new
+// bounds), no multi-start and no search. Cheap enough to rank many candidate parts.
+struct RefitResult {
+  bool ok = false;
+  double training_peak_Nm = 0;
+  CompensationParams params;
+  std::string message;  // why it failed
+};
+RefitResult refitOnTraining(const OptimiseContext& context, const Strategy& strategy, const DesignSpec& spec,
+                            const CompensationParams& start, int threads = 1);
 
 // Motor torques (gravity + compensation) at a pose for each payload; false when unreachable.
 bool motorTorquesAt(const Platform& platform, const CompensationModel& model, const CompensationParams& params, const Pose& pose,

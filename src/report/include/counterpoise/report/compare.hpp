@@ -41,7 +41,7 @@ struct StrategyRun {
   double dynamic_torque_Nm = 0;     // crank_inertia * required acceleration
   MotorChoice motor;                // on the holding torque plus the Eq. 8 estimate (for comparison)
   DutyCycleChoice duty;             // on the default duty cycle (the recommendation when evaluated)
-  TorsionChoice torsion_part;       // a real torsion spring for the optimum (parts.hpp), when it has one
+  BuildableChoice buildable;        // the optimum with catalogue parts, re-optimised (parts.hpp)
   CycleSeries cycle;                // the cycle thinned for the report's charts
 };
 
@@ -63,6 +63,7 @@ struct ModelComparison {
 constexpr double kSimplerMargin = 0.03;
 
 struct Comparison {
+  bool catalogue_parts = true;  // buildable designs chosen (--parts catalogue)
   std::vector<StrategyRun> runs;  // none first
   int best = 0;                   // the simplest within kSimplerMargin of the lowest worst case
   bool search = true;             // false with --search none: worst cases are over the training samples
@@ -111,13 +112,18 @@ ModelComparison compareModels(const Platform& platform, const WorkspaceSamples& 
 // Every strategy on one sample set, one pair of validation sets and one uncompensated worst case;
 // strategies run in parallel where the threads allow (the results never depend on it).
 Comparison compareStrategies(const Platform& platform, const DesignSpec& spec, const WorkspaceSamples& training,
-                             const SampleOptions& sampling, const std::vector<MotorEntry>& catalogue, const OptimiseOptions& options);
+                             const SampleOptions& sampling, const std::vector<MotorEntry>& catalogue, const OptimiseOptions& options,
+                             bool catalogue_parts = true);  // false: --parts ideal (no buildable designs)
 
 // The motor a table shows for a run: on the duty cycle when the comparison has one, else on the
 // holding torque plus the Eq. 8 estimate; "solver failed: not sized" for an unusable run.
 std::string motorLabel(const Comparison& c, const StrategyRun& r);
-// One line on a run's real torsion spring (or why there is none), in the design's units.
-std::string torsionPartLine(const DesignSpec& spec, const StrategyRun& run);
+// One line on a run's buildable design: its parts and its worst case against the ideal one (or why
+// there is none), in the design's units; empty when the run needs no catalogue part.
+std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, const BuildableChoice& buildable);
+// A table cell for the buildable worst case (N m, `digits` significant): "-" when there is nothing
+// to buy, "none" when no catalogue part fits, a trailing "*" when an element stays ideal.
+std::string buildableCell(const StrategyRun& run, int digits, double scale = 1.0);
 // One active bound in words, in the design's units: "central spring anchor depth: at its upper
 // bound 200 mm; relaxed 10 % to 220 mm, the worst case falls 3.1 % (...)".
 std::string boundLimitLine(const DesignSpec& spec, const BoundLimit& limit);

@@ -1,37 +1,66 @@
 #pragma once
-// Real parts for an optimum (docs/report.md section 4.4): the torsion spring nearest the ideal
-// rate in a parts list, with the mounting (neutral angle) re-optimised for the part's fixed rate
-// within its deflection and torque limits.
+// Real parts for an optimum (docs/report.md section 4.4). After the ideal (continuous) optimum,
+// each spring that does something gets its nearest catalogue parts; for each candidate the
+// design's parameters that the part fixes (a torsion spring's rate and limits; an extension
+// spring's rate, initial tension, free length and maximum extension) are pinned, and the
+// mounting geometry and the other elements are re-optimised. Every candidate is ranked by a warm
+// re-solve on the training samples; the best few get the full optimisation with the peak search,
+// and the best of those by worst case is the buildable design.
 #include <string>
 #include <vector>
 
-#include "counterpoise/compensation/compensation.hpp"
-#include "counterpoise/workspace/workspace.hpp"
+#include "counterpoise/optimisation/optimise.hpp"
 
 namespace counterpoise {
 
-// designs/parts/torsion-springs.json, compiled in.
-std::vector<TorsionPart> builtinTorsionParts();
+struct PartCatalogues {
+  std::vector<TorsionPart> torsion;
+  std::vector<ExtensionPart> extension;
+};
+// designs/parts/torsion-springs.json and extension-springs.json, compiled in.
+PartCatalogues builtinPartCatalogues();
 
-struct TorsionChoice {
-  bool evaluated = false;
-  std::string note;  // why no part was chosen, or what limits the choice
-  std::string id, manufacturer, part_number, source;
-  bool made_to_order = false;
-  double rate_Nm_per_rad = 0, neutral_angle_rad = 0;
-  double max_deflection_rad = 0;    // the part's, after its torque limit (min(deflection, torque / rate))
-  double deflection_used = 0;       // largest |theta - theta0| over the samples / max_deflection_rad
-  double sampled_worst_case_Nm = 0;        // with the part, over the samples given
-  double ideal_sampled_worst_case_Nm = 0;  // the ideal optimum over the same samples
-  int candidates = 0, feasible = 0;        // parts tried (the nearest in rate) and those that fit the swing
+struct PartsOptions {
+  int nearest = 8;    // candidates per element, nearest in the figures that matter
+  int full_runs = 3;  // candidates (best by the training re-solve) that get the full optimisation
+  int threads = 0;    // 0: the context's; the choice never depends on it
 };
 
-// For a strategy with a torsion spring shared by all six motors: the `nearest` parts by
-// |log(rate / ideal rate)|; for each, the neutral angle that minimises the largest motor torque
-// over every sample and payload case in `sets` (the torque is affine in the neutral angle, so the
-// largest |torque| is convex in it: ternary search), subject to every sample's deflection within
-// the part's limit. The other elements stay at their optimum. The best part by that worst case.
-TorsionChoice chooseTorsionPart(const Platform& platform, const CompensationModel& model, const CompensationParams& ideal,
-                                const std::vector<const WorkspaceSamples*>& sets, const std::vector<TorsionPart>& parts, int nearest = 8);
+struct ChosenPart {
+  ElementKind element = ElementKind::Torsion;
+  std::string id, manufacturer, part_number, source;  // part_number empty when made to order
+  bool made_to_order = false;
+  double rate = 0;  // N m/rad (torsion) or N/m (extension)
+  double max_deflection_rad = 0, max_torque_Nm = 0;                       // torsion
+  double initial_tension_N = 0, free_length_m = 0, max_extension_m = 0;  // extension
+  double tolerance_percent = 0;  // the catalogue's rate tolerance, 0 when it states none
+};
+
+struct BuildableChoice {
+  bool needed = false;     // the ideal optimum has a spring that does something (a part to buy)
+  bool evaluated = false;  // a design with catalogue parts was optimised and is usable
+  std::string note;        // why there is no buildable design, or what it leaves ideal
+  std::vector<ChosenPart> parts;
+  std::vector<std::string> left_ideal;  // elements kept at their ideal values, each with why
+  OptimiseResult result;                // the design with the parts, re-optimised (full worst case)
+  int candidates = 0;                   // candidate designs tried
+  int refits_ok = 0;                    // of them, those whose training re-solve converged
+  int full_runs = 0;                    // those optimised in full
+};
+
+// The nearest parts of one element to the ideal, as used by chooseBuildable (exposed for tests):
+// torsion springs by |log(rate / ideal rate)|; extension springs whose free length is inside
+// the design's bounds, by the largest difference of their force from the ideal's at the ends of
+// the ideal's travel (each part placed along its own extension range where it matches best).
+std::vector<const TorsionPart*> nearestTorsionParts(const std::vector<TorsionPart>& parts, double ideal_rate_Nm_per_rad, int count);
+std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<ExtensionPart>& parts, const ExtensionSpringSpec& design,
+                                                        const ExtensionParams& ideal, double travel_min_m, double travel_max_m, int count);
+
+// The design with a part's figures pinned (bounds lo == hi, the part's limits as the design's).
+DesignSpec withTorsionPart(const DesignSpec& spec, const TorsionPart& part);
+DesignSpec withExtensionPart(const DesignSpec& spec, const ExtensionPart& part);
+
+BuildableChoice chooseBuildable(OptimiseContext& context, const OptimiseResult& ideal, const PartCatalogues& catalogues,
+                                const PartsOptions& options = {});
 
 }  // namespace counterpoise

@@ -8,8 +8,10 @@
 
 namespace counterpoise {
 
-// The `optimise --json` object for one result (report.json embeds the same objects).
-std::string optimiseResultJson(const OptimiseResult& r, const Platform& platform, const DesignSpec& spec, int indent = 2);
+// The `optimise --json` object for one result (report.json embeds the same objects), with its
+// buildable design when parts were chosen (`parts`: "catalogue" or "ideal").
+std::string optimiseResultJson(const OptimiseResult& r, const Platform& platform, const DesignSpec& spec, int indent = 2,
+                               const BuildableChoice* buildable = nullptr, bool catalogue_parts = false);
 // "x,y,z,roll,pitch,yaw" offset of a pose from home in the design's units (for --pose).
 std::string poseOffsetString(const Platform& platform, const Pose& pose);
 
