@@ -1,7 +1,6 @@
-// Choosing real parts (issue 12): the built-in catalogues read, made-to-order rates follow from
-// their geometry (the spring formulas, not the code), and the buildable design chosen from a small
-// catalogue equals a brute force that optimises the design with each part pinned from scratch
-// (a fresh context and the full multi-start, not the chooser's warm path).
+// Real parts (issue 12): the built-in catalogues read, made-to-order rates follow from their
+// geometry (the spring formulas, not the code), a part pins its figures, and the nearest parts
+// rank by force. The choice itself against brute force: test_parts_choice.cpp.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -150,99 +149,6 @@ TEST(Parts, NearestExtensionPartsFilterByFreeLengthAndTravelAndRankByForce) {
   EXPECT_EQ(near[2]->id, "short-travel");
   EXPECT_EQ(near[3]->id, "stiff");
   EXPECT_TRUE((near[0]->id == "exact" && near[1]->id == "shifted") || (near[0]->id == "shifted" && near[1]->id == "exact"));
-}
-
-// The chooser against brute force: each part of a three-part catalogue pinned in the design, which
-// is then optimised from scratch on its own context; the best by worst case must be the chosen one,
-// with the same worst case.
-template <class Pin>
-void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const PartCatalogues& small, std::size_t count, Pin pin) {
-  const Fixture f;
-  const Strategy s = Fixture::strategy(strategy_name);
-  OptimiseOptions o;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  const OptimiseResult ideal = optimiseStrategy(ctx, s);
-  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
-  PartsOptions po;
-  po.nearest = static_cast<int>(count);
-  po.full_runs = static_cast<int>(count);
-  const BuildableChoice b = chooseBuildable(ctx, ideal, small, po);
-  ASSERT_TRUE(b.evaluated) << b.note;
-  ASSERT_EQ(b.parts.size(), 1u);
-  EXPECT_EQ(b.candidates, static_cast<int>(count));
-  double best = 1e300;
-  std::string best_id;
-  for (std::size_t k = 0; k < count; ++k) {
-    std::string id;
-    const DesignSpec pinned = pin(f.spec, k, id);
-    OptimiseContext own(f.platform, pinned, f.samples, f.sampling, o);
-    const OptimiseResult r = optimiseStrategy(own, s);
-    if (r.summary.IsSolutionUsable() && r.peak_worst_case_Nm < best) {
-      best = r.peak_worst_case_Nm;
-      best_id = id;
-    }
-  }
-  EXPECT_EQ(b.parts[0].id, best_id);
-  EXPECT_NEAR(b.result.peak_worst_case_Nm, best, 1e-9 * best);  // agrees to 3e-12 on the seed
-  // The buildable design is no better than the ideal one (its parts are a restriction), to the
-  // search tolerance.
-  EXPECT_GE(b.result.peak_worst_case_Nm, ideal.peak_worst_case_Nm * (1 - 1e-4));
-}
-
-TEST(Parts, TorsionChoiceIsTheBruteForceBestOverASmallCatalogue) {
-  PartCatalogues small;
-  small.torsion = {torsionPart("soft", 0.006, 300), torsionPart("mid", 0.010, 300), torsionPart("stiff", 0.016, 300)};
-  expectChoiceIsTheBruteForceBest("torsion", small, 3, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
-    id = small.torsion[k].id;
-    return withTorsionPart(spec, small.torsion[k]);
-  });
-}
-
-TEST(Parts, ExtensionChoiceIsTheBruteForceBestOverASmallCatalogue) {
-  // Three real springs: the seed's ideal extension spring is nearly a constant 0.8 N pull.
-  const PartCatalogues all = builtinPartCatalogues();
-  PartCatalogues small;
-  for (const char* id : {"mcmaster-9654K17", "lee-EIM020A05M", "EXT-d0.5-D5.5-n40-L030"})
-    for (const ExtensionPart& p : all.extension)
-      if (p.id == id) small.extension.push_back(p);
-  ASSERT_EQ(small.extension.size(), 3u);
-  expectChoiceIsTheBruteForceBest("extension", small, 3, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
-    id = small.extension[k].id;
-    return withExtensionPart(spec, small.extension[k]);
-  });
-}
-
-TEST(Parts, APartThatCannotDeflectAcrossTheSwingGivesNoBuildableDesign) {
-  const Fixture f;
-  const Strategy s = Fixture::strategy("torsion");
-  OptimiseOptions o;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  const OptimiseResult ideal = optimiseStrategy(ctx, s);
-  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
-  PartCatalogues small;
-  small.torsion = {torsionPart("stiff", 0.010, 10)};  // 10 deg against a crank swing of about 100 deg
-  const BuildableChoice b = chooseBuildable(ctx, ideal, small);
-  EXPECT_TRUE(b.needed);
-  EXPECT_FALSE(b.evaluated);
-  EXPECT_EQ(b.refits_ok, 0);
-  EXPECT_NE(b.note.find("none of the 1 nearest catalogue parts fits"), std::string::npos) << b.note;
-}
-
-TEST(Parts, AnElementThatIsNotNeededGetsNoPart) {
-  // An optimum whose torsion spring does nothing (not_needed) asks for no part; the counterweight
-  // is made to the optimum, not bought.
-  const Fixture f(500);
-  OptimiseOptions o;
-  o.search = false;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  OptimiseResult r = optimiseStrategy(ctx, Fixture::strategy("torsion+counterweight"));
-  ASSERT_TRUE(r.summary.IsSolutionUsable());
-  r.not_needed = {ElementKind::Torsion};
-  const BuildableChoice b = chooseBuildable(ctx, r, builtinPartCatalogues());
-  EXPECT_FALSE(b.needed);
-  EXPECT_TRUE(b.parts.empty());
-  ASSERT_EQ(b.left_ideal.size(), 1u);
-  EXPECT_NE(b.left_ideal[0].find("counterweight"), std::string::npos);
 }
 
 }  // namespace

@@ -253,9 +253,14 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
   run.crank_inertia_kgm2 = I_dec + run.result.added_inertia_kgm2.maxCoeff();
   if (cmp.sized) {
     run.dynamic_torque_Nm = run.crank_inertia_kgm2 * cmp.motors.crank_acceleration_rad_s2;
-    run.motor = chooseMotor(cmp.motors, catalogue, run.result.peak_worst_case_Nm, run.rms_per_motor_Nm.maxCoeff(), run.dynamic_torque_Nm);
+    // The holding torque sized on: the higher of the ideal and the buildable worst case, so that
+    // buying the catalogue parts never leaves the motor short (the cycle's torques are the ideal
+    // springs'; docs/report.md section 4.4).
+    run.holding_sized_Nm = run.result.peak_worst_case_Nm;
+    if (run.buildable.evaluated) run.holding_sized_Nm = std::max(run.holding_sized_Nm, run.buildable.result.peak_worst_case_Nm);
+    run.motor = chooseMotor(cmp.motors, catalogue, run.holding_sized_Nm, run.rms_per_motor_Nm.maxCoeff(), run.dynamic_torque_Nm);
     const DutyCycleDemand dd = demandOnCycle(cycle, m, &model, &p, run.result.added_inertia_kgm2);
-    run.duty = chooseMotorOnCycle(cmp.motors, catalogue, cycle, dd, run.result.peak_worst_case_Nm);
+    run.duty = chooseMotorOnCycle(cmp.motors, catalogue, cycle, dd, run.holding_sized_Nm);
     run.cycle = cycleSeries(cycle, dd);
   }
 }
@@ -328,11 +333,14 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
       for (int k = b; k < e; ++k) buildable[static_cast<std::size_t>(k)] = chooseBuildable(ctx, results[static_cast<std::size_t>(k)], part_catalogues, po);
     });
   }
+  if (cmp.sized && std::any_of(buildable.begin(), buildable.end(), [](const BuildableChoice& b) { return b.evaluated; }))
+    cmp.cycle_notes.push_back("with catalogue parts the motors are sized on the higher of the ideal and the buildable worst holding torque; the torques "
+                              "along the cycle are the ideal springs' (a catalogue spring's own are not traced)");
   for (std::size_t k = 0; k < strategies.size(); ++k) {
     StrategyRun run;
     run.result = results[k];
-    fillRun(run, m, spec, training, I_dec, cmp, catalogue, cycle);
     run.buildable = std::move(buildable[k]);
+    fillRun(run, m, spec, training, I_dec, cmp, catalogue, cycle);
     cmp.runs.push_back(run);
   }
   // Best: among usable runs within kSimplerMargin (3 %) of the lowest worst case, the one with the

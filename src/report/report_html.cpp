@@ -444,7 +444,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
       h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td></tr>\n",
-                       k == c.best ? " class=\"best\"" : "", esc(r.result.strategy.name()), r.result.peak_worst_case_Nm, r.rms_per_motor_Nm.maxCoeff(),
+                       k == c.best ? " class=\"best\"" : "", esc(r.result.strategy.name()), r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(),
                        r.dynamic_torque_Nm, r.motor.required_peak_Nm, r.motor.required_rms_Nm, r.motor.required_speed_rpm,
                        esc(r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits"));
     }

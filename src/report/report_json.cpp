@@ -218,7 +218,7 @@ std::string compareJson(const ReportInputs& in) {
     o["springs"] = sp;
     o["parts"] = r.parts;
     if (c.sized) {
-      o["sizing"] = {{"peak_holding_torque_Nm", r.result.peak_worst_case_Nm},
+      o["sizing"] = {{"peak_holding_torque_Nm", r.holding_sized_Nm},
                      {"rms_torque_most_loaded_motor_Nm", r.rms_per_motor_Nm.maxCoeff()},
                      {"crank_inertia_kgm2", r.crank_inertia_kgm2},
                      {"dynamic_torque_Nm", r.dynamic_torque_Nm},
@@ -359,7 +359,7 @@ std::string compareMarkdown(const ReportInputs& in) {
     for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
       s += fmt::format("| {} | {:.4g} | {:.4g} | {:.4g} | {:.4g} / {:.4g}, {:.4g} | {} |\n", strategyLabel(c, k),
-                       r.result.peak_worst_case_Nm, r.rms_per_motor_Nm.maxCoeff(), r.dynamic_torque_Nm, r.motor.required_peak_Nm,
+                       r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(), r.dynamic_torque_Nm, r.motor.required_peak_Nm,
                        r.motor.required_rms_Nm, r.motor.required_speed_rpm, r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits");
     }
     if (c.cycle_ok) {

@@ -39,6 +39,7 @@ struct StrategyRun {
   std::vector<std::string> parts;   // human-readable parts list
   double crank_inertia_kgm2 = 0;    // decoupled inertia (seed Eq. 8) + what the strategy adds, worst leg
   double dynamic_torque_Nm = 0;     // crank_inertia * required acceleration
+  double holding_sized_Nm = 0;      // the worst holding torque the motors are sized on: max(ideal, buildable)
   MotorChoice motor;                // on the holding torque plus the Eq. 8 estimate (for comparison)
   DutyCycleChoice duty;             // on the default duty cycle (the recommendation when evaluated)
   BuildableChoice buildable;        // the optimum with catalogue parts, re-optimised (parts.hpp)

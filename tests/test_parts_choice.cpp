@@ -1,0 +1,142 @@
+// Choosing real parts (issue 12), end to end: the buildable design chosen from a small catalogue
+// equals a brute force that optimises the design with each part pinned from scratch (a fresh
+// context and the full multi-start, not the chooser's warm path). Labelled slow: each case runs
+// the whole optimiser several times.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "counterpoise/report/parts.hpp"
+#include "test_support.hpp"
+
+namespace counterpoise {
+namespace {
+
+using nlohmann::json;
+
+struct Fixture {
+  DesignSpec spec = loadDesignFile(test::repoPath("designs/seed-6rss.json"));
+  Platform platform = buildPlatform(spec);
+  WorkspaceSamples samples;
+  SampleOptions sampling;
+  explicit Fixture(int n = 1500) {
+    sampling.samples = n;
+    sampling.seed = 3;
+    samples = sampleWorkspace(platform, *spec.workspace, sampling);
+  }
+  static Strategy strategy(const std::string& name) {
+    Strategy s;
+    std::string err;
+    EXPECT_TRUE(parseStrategy(name, s, err)) << err;
+    return s;
+  }
+};
+
+TorsionPart torsionPart(const std::string& id, double rate_Nm_per_rad, double max_deflection_deg, double max_torque_Nm = 1.0) {
+  TorsionPart p;
+  p.id = id;
+  p.manufacturer = "test";
+  p.part_number = id;
+  p.rate_Nm_per_rad = rate_Nm_per_rad;
+  p.max_deflection_rad = max_deflection_deg * M_PI / 180;
+  p.max_torque_Nm = max_torque_Nm;
+  p.source = "test fixture";
+  return p;
+}
+
+// The chooser against brute force: each part of a three-part catalogue pinned in the design, which
+// is then optimised from scratch on its own context; the best by worst case must be the chosen one,
+// with the same worst case.
+template <class Pin>
+void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const PartCatalogues& small, std::size_t count, Pin pin) {
+  const Fixture f;
+  const Strategy s = Fixture::strategy(strategy_name);
+  OptimiseOptions o;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
+  PartsOptions po;
+  po.nearest = static_cast<int>(count);
+  po.full_runs = static_cast<int>(count);
+  const BuildableChoice b = chooseBuildable(ctx, ideal, small, po);
+  ASSERT_TRUE(b.evaluated) << b.note;
+  ASSERT_EQ(b.parts.size(), 1u);
+  EXPECT_EQ(b.candidates, static_cast<int>(count));
+  double best = 1e300;
+  std::string best_id;
+  for (std::size_t k = 0; k < count; ++k) {
+    std::string id;
+    const DesignSpec pinned = pin(f.spec, k, id);
+    OptimiseContext own(f.platform, pinned, f.samples, f.sampling, o);
+    const OptimiseResult r = optimiseStrategy(own, s);
+    if (r.summary.IsSolutionUsable() && r.peak_worst_case_Nm < best) {
+      best = r.peak_worst_case_Nm;
+      best_id = id;
+    }
+  }
+  EXPECT_EQ(b.parts[0].id, best_id);
+  EXPECT_NEAR(b.result.peak_worst_case_Nm, best, 1e-9 * best);  // agrees to 3e-12 on the seed
+  // The buildable design is no better than the ideal one (its parts are a restriction), to the
+  // search tolerance.
+  EXPECT_GE(b.result.peak_worst_case_Nm, ideal.peak_worst_case_Nm * (1 - 1e-4));
+}
+
+TEST(PartsChoice, TorsionChoiceIsTheBruteForceBestOverASmallCatalogue) {
+  PartCatalogues small;
+  small.torsion = {torsionPart("soft", 0.006, 300), torsionPart("mid", 0.010, 300), torsionPart("stiff", 0.016, 300)};
+  expectChoiceIsTheBruteForceBest("torsion", small, 3, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
+    id = small.torsion[k].id;
+    return withTorsionPart(spec, small.torsion[k]);
+  });
+}
+
+TEST(PartsChoice, ExtensionChoiceIsTheBruteForceBestOverASmallCatalogue) {
+  // Three real springs: the seed's ideal extension spring is nearly a constant 0.8 N pull.
+  const PartCatalogues all = builtinPartCatalogues();
+  PartCatalogues small;
+  for (const char* id : {"mcmaster-9654K17", "lee-EIM020A05M", "EXT-d0.5-D5.5-n40-L030"})
+    for (const ExtensionPart& p : all.extension)
+      if (p.id == id) small.extension.push_back(p);
+  ASSERT_EQ(small.extension.size(), 3u);
+  expectChoiceIsTheBruteForceBest("extension", small, 3, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
+    id = small.extension[k].id;
+    return withExtensionPart(spec, small.extension[k]);
+  });
+}
+
+TEST(PartsChoice, APartThatCannotDeflectAcrossTheSwingGivesNoBuildableDesign) {
+  const Fixture f;
+  const Strategy s = Fixture::strategy("torsion");
+  OptimiseOptions o;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
+  PartCatalogues small;
+  small.torsion = {torsionPart("stiff", 0.010, 10)};  // 10 deg against a crank swing of about 100 deg
+  const BuildableChoice b = chooseBuildable(ctx, ideal, small);
+  EXPECT_TRUE(b.needed);
+  EXPECT_FALSE(b.evaluated);
+  EXPECT_EQ(b.refits_ok, 0);
+  EXPECT_NE(b.note.find("none of the 1 nearest catalogue parts fits"), std::string::npos) << b.note;
+}
+
+TEST(PartsChoice, AnElementThatIsNotNeededGetsNoPart) {
+  // An optimum whose torsion spring does nothing (not_needed) asks for no part; the counterweight
+  // is made to the optimum, not bought.
+  const Fixture f(500);
+  OptimiseOptions o;
+  o.search = false;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  OptimiseResult r = optimiseStrategy(ctx, Fixture::strategy("torsion+counterweight"));
+  ASSERT_TRUE(r.summary.IsSolutionUsable());
+  r.not_needed = {ElementKind::Torsion};
+  const BuildableChoice b = chooseBuildable(ctx, r, builtinPartCatalogues());
+  EXPECT_FALSE(b.needed);
+  EXPECT_TRUE(b.parts.empty());
+  ASSERT_EQ(b.left_ideal.size(), 1u);
+  EXPECT_NE(b.left_ideal[0].find("counterweight"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace counterpoise
