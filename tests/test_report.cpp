@@ -230,5 +230,57 @@ TEST(ReportRecommendation, TheSimplestStrategyWithinThreePercentOfTheLowestIsRec
   EXPECT_EQ(j["best_strategy"], "central");
 }
 
+TEST(ReportCli, BillOfMaterialsListsTheRecommendedPartsWithTheirRanges) {
+  // The seed's recommendation is the central spring alone: one ideal gas spring and six motors.
+  // Its push range in bom.csv is computed by bom.cpp; report.json's springs block by the
+  // comparison (compare.cpp) over the same samples: two paths that must agree.
+  const std::string dir = tempPath("cp_report_bom");
+  const CliRun rep = run({"report", repoPath("designs/seed-6rss.json"), "--samples", "700", "--parts", "ideal", "--out", dir, "--quiet"});
+  ASSERT_EQ(rep.code, 0) << rep.err;
+  EXPECT_NE(rep.out.find("bom.csv"), std::string::npos);
+  const json report = json::parse(readTextFile(dir + "/report.json"));
+  const std::string best = report["best_strategy"];
+  json run_json;
+  for (const auto& s : report["strategies"])
+    if (s["strategy"] == best) run_json = s;
+  ASSERT_FALSE(run_json.is_null());
+  std::istringstream csv(readTextFile(dir + "/bom.csv"));
+  std::string line;
+  std::getline(csv, line);
+  EXPECT_EQ(line, "element,part_id,description,quantity,mounting,range_min,range_max,range_unit,strategy,parts_basis,source");
+  int motors = 0, central = 0;
+  while (std::getline(csv, line)) {
+    std::vector<std::string> f;
+    std::string cell;
+    bool quoted = false;
+    for (char ch : line) {
+      if (ch == '"') quoted = !quoted;
+      else if (ch == ',' && !quoted) {
+        f.push_back(cell);
+        cell.clear();
+      } else cell += ch;
+    }
+    f.push_back(cell);
+    ASSERT_EQ(f.size(), 11u) << line;
+    EXPECT_EQ(f[8], best);
+    EXPECT_EQ(f[9], "ideal");
+    if (f[0] == "motor") {
+      ++motors;
+      EXPECT_EQ(f[3], "6");
+    }
+    if (f[0] == "central_spring") {
+      ++central;
+      EXPECT_EQ(f[3], "1");
+      const json& sp = run_json["springs"]["central_spring"];
+      EXPECT_NEAR(std::stod(f[5]), sp["push_force_min_N"].get<double>(), 1e-12 * std::abs(sp["push_force_min_N"].get<double>()));
+      EXPECT_NEAR(std::stod(f[6]), sp["push_force_max_N"].get<double>(), 1e-12 * std::abs(sp["push_force_max_N"].get<double>()));
+    }
+  }
+  EXPECT_EQ(best, "central");
+  EXPECT_EQ(central, 1);
+  EXPECT_EQ(motors, 1);
+  EXPECT_NE(readTextFile(dir + "/report.md").find("## Bill of materials: central (ideal parts)"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace counterpoise

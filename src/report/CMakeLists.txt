@@ -16,7 +16,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${CP_EXTENSION_JS
 file(READ ${CP_EXTENSION_JSON} CP_EXTENSION_TEXT)
 file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/builtin_extension_parts.cpp
   "// Generated from designs/parts/extension-springs.json by CMake.\nnamespace counterpoise {\nextern const char* const kBuiltinExtensionPartsJson;\nconst char* const kBuiltinExtensionPartsJson = R\"cpparts(${CP_EXTENSION_TEXT})cpparts\";\n}\n")
-add_library(cp_report compare.cpp duty_cycle.cpp parts.cpp report_json.cpp report_html.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_motors.cpp
+add_library(cp_report bom.cpp compare.cpp duty_cycle.cpp parts.cpp report_json.cpp report_html.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_motors.cpp
             ${CMAKE_CURRENT_BINARY_DIR}/builtin_torsion_parts.cpp ${CMAKE_CURRENT_BINARY_DIR}/builtin_extension_parts.cpp)
 add_library(counterpoise::report ALIAS cp_report)
 target_include_directories(cp_report PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

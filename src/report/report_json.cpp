@@ -349,6 +349,17 @@ std::string compareMarkdown(const ReportInputs& in) {
     for (std::size_t k = 0; k < lines.size(); ++k) s += (k ? "; " : "") + lines[k];
     s += "\n";
   }
+  {
+    const std::vector<BomRow> bom = billOfMaterials(in);
+    if (!bom.empty()) {
+      s += "\n## Bill of materials: " + best.result.strategy.name() + (best.buildable.evaluated ? " (buildable, catalogue parts)" : " (ideal parts)") +
+           "\n\nAlso in `bom.csv`. Ranges over the training samples; mounting in " + in.spec->units.length_name + " and " + in.spec->units.angle_name +
+           ".\n\n| element | part | quantity | mounting | range in use |\n|---|---|---|---|---|\n";
+      for (const BomRow& b : bom)
+        s += fmt::format("| {} | {}: {} | {} | {} | {:.4g} to {:.4g} {} |\n", b.element, b.part_id, b.description, b.quantity, b.mounting, b.range_min,
+                         b.range_max, b.range_unit);
+    }
+  }
   if (c.sized) {
     s += fmt::format("\n## Motor sizing\n\nSafety factor {}, gear ratio {} at efficiency {}, crank speed {:.4g} rad/s and acceleration {:.4g} rad/s^2. "
                      "Dynamic torque: decoupled crank inertia (seed Eq. 8) plus added inertia, times the acceleration (the platform's inertia is not included).\n\n",

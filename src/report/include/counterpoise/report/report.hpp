@@ -2,6 +2,7 @@
 // Rendering: optimise/compare JSON, the self-contained HTML report (inline SVG charts), markdown
 // and CSV. Everything returns text; the CLI writes it atomically.
 #include <string>
+#include <vector>
 
 #include "counterpoise/report/compare.hpp"
 #include "counterpoise/workspace/hull.hpp"
@@ -29,5 +30,21 @@ std::string compareMarkdown(const ReportInputs& in);    // also report.md
 std::string compareText(const ReportInputs& in);        // the human summary of `compare`
 std::string reportHtml(const ReportInputs& in);         // index.html, no external resources
 std::string torquesCsv(const ReportInputs& in);         // per sample: pose, gravity and best-strategy motor torques
+
+// One line of the bill of materials (bom.cpp): the recommended strategy's parts (the buildable
+// design's when there is one), mounting in the design's units, and the range each works over in
+// the training samples.
+struct BomRow {
+  std::string element;      // torsion_spring, extension_spring, counterweight, central_spring, motor
+  std::string part_id;      // catalogue id, "made to measure", or "ideal (no catalogue part chosen)"
+  std::string description;  // with its figures, SI or the design's units as stated
+  int quantity = 0;
+  std::string mounting;     // where it goes, in the design's units
+  double range_min = 0, range_max = 0;
+  std::string range_unit;
+  std::string source;       // the catalogue's source for a catalogue part
+};
+std::vector<BomRow> billOfMaterials(const ReportInputs& in);
+std::string bomCsv(const ReportInputs& in);             // bom.csv: billOfMaterials as CSV
 
 }  // namespace counterpoise
