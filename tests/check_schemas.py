@@ -295,7 +295,8 @@ STRATEGIES = ["none", "torsion", "extension", "counterweight", "central", "torsi
 def check_optimise():
     """Returns ({label: written design path}, {label: --json result})."""
     written, results = {}, {}
-    runs = [(s, SEED_PATH, s, []) for s in STRATEGIES]
+    # Catalogue parts (the buildable block) for the single crank springs; the rest --parts ideal, for time.
+    runs = [(s, SEED_PATH, s, [] if s in ("torsion", "extension") else ["--parts", "ideal"]) for s in STRATEGIES]
     pp = design_variant("seed-per-pair.json", lambda d: (d["compensation"].update(sharing="per_pair"),
                                                          d["compensation"]["torsion_spring"].update(max_deflection=170, max_torque_Nm=0.05)))
     runs.append(("per-pair-torsion+counterweight", pp, "torsion+counterweight", []))

@@ -471,8 +471,9 @@ def main():
         if run_all(i, designs[i], [
             ("optimise", ["optimise", "design.json", "--strategy", "torsion", "--out", "opt/design.json"] + S,
              {0, 2, 3, 4}, ["opt/design.json"], []),
-            ("compare", ["compare", "design.json"] + S, {0, 2, 3, 4}, [], []),
-            ("report", ["report", "design.json", "--out", "rep"] + S, {0, 2, 3, 4}, ["rep"], ["rep"]),
+            # (catalogue parts run in optimise only; compare and report skip them, for time)
+            ("compare", ["compare", "design.json", "--parts", "ideal"] + S, {0, 2, 3, 4}, [], []),
+            ("report", ["report", "design.json", "--parts", "ideal", "--out", "rep"] + S, {0, 2, 3, 4}, ["rep"], ["rep"]),
         ]):
             kept.add(i)
     for i in range(a.count):

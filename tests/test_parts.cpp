@@ -7,42 +7,16 @@
 #include <nlohmann/json.hpp>
 
 #include "counterpoise/report/parts.hpp"
+#include "parts_fixture.hpp"
 #include "test_support.hpp"
 
 namespace counterpoise {
 namespace {
 
+using test::PartsFixture;
+using test::torsionPart;
+
 using nlohmann::json;
-
-struct Fixture {
-  DesignSpec spec = loadDesignFile(test::repoPath("designs/seed-6rss.json"));
-  Platform platform = buildPlatform(spec);
-  WorkspaceSamples samples;
-  SampleOptions sampling;
-  explicit Fixture(int n = 1500) {
-    sampling.samples = n;
-    sampling.seed = 3;
-    samples = sampleWorkspace(platform, *spec.workspace, sampling);
-  }
-  static Strategy strategy(const std::string& name) {
-    Strategy s;
-    std::string err;
-    EXPECT_TRUE(parseStrategy(name, s, err)) << err;
-    return s;
-  }
-};
-
-TorsionPart torsionPart(const std::string& id, double rate_Nm_per_rad, double max_deflection_deg, double max_torque_Nm = 1.0) {
-  TorsionPart p;
-  p.id = id;
-  p.manufacturer = "test";
-  p.part_number = id;
-  p.rate_Nm_per_rad = rate_Nm_per_rad;
-  p.max_deflection_rad = max_deflection_deg * M_PI / 180;
-  p.max_torque_Nm = max_torque_Nm;
-  p.source = "test fixture";
-  return p;
-}
 
 TEST(Parts, TheBuiltInCataloguesReadWithSourcesAndUnits) {
   const PartCatalogues c = builtinPartCatalogues();
@@ -99,7 +73,7 @@ TEST(Parts, MadeToOrderRatesFollowFromTheirGeometry) {
 }
 
 TEST(Parts, APartPinsItsFiguresAndTheDesignKeepsItsGeometry) {
-  const Fixture f(200);
+  const PartsFixture f(200);
   const PartCatalogues c = builtinPartCatalogues();
   const ExtensionPart& p = c.extension.front();
   const DesignSpec s = withExtensionPart(f.spec, p);
@@ -119,7 +93,7 @@ TEST(Parts, APartPinsItsFiguresAndTheDesignKeepsItsGeometry) {
 }
 
 TEST(Parts, NearestExtensionPartsFilterByFreeLengthAndTravelAndRankByForce) {
-  const Fixture f(200);
+  const PartsFixture f(200);
   ExtensionSpringSpec design = *f.spec.compensation->extension;  // free length 10-80 mm
   ExtensionParams ideal{};
   ideal.stiffness_N_per_m = 50;

@@ -8,50 +8,24 @@
 #include <nlohmann/json.hpp>
 
 #include "counterpoise/report/parts.hpp"
+#include "parts_fixture.hpp"
 #include "test_support.hpp"
 
 namespace counterpoise {
 namespace {
 
+using test::PartsFixture;
+using test::torsionPart;
+
 using nlohmann::json;
-
-struct Fixture {
-  DesignSpec spec = loadDesignFile(test::repoPath("designs/seed-6rss.json"));
-  Platform platform = buildPlatform(spec);
-  WorkspaceSamples samples;
-  SampleOptions sampling;
-  explicit Fixture(int n = 1500) {
-    sampling.samples = n;
-    sampling.seed = 3;
-    samples = sampleWorkspace(platform, *spec.workspace, sampling);
-  }
-  static Strategy strategy(const std::string& name) {
-    Strategy s;
-    std::string err;
-    EXPECT_TRUE(parseStrategy(name, s, err)) << err;
-    return s;
-  }
-};
-
-TorsionPart torsionPart(const std::string& id, double rate_Nm_per_rad, double max_deflection_deg, double max_torque_Nm = 1.0) {
-  TorsionPart p;
-  p.id = id;
-  p.manufacturer = "test";
-  p.part_number = id;
-  p.rate_Nm_per_rad = rate_Nm_per_rad;
-  p.max_deflection_rad = max_deflection_deg * M_PI / 180;
-  p.max_torque_Nm = max_torque_Nm;
-  p.source = "test fixture";
-  return p;
-}
 
 // The chooser against brute force: each part of a three-part catalogue pinned in the design, which
 // is then optimised from scratch on its own context; the best by worst case must be the chosen one,
 // with the same worst case.
 template <class Pin>
 void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const PartCatalogues& small, std::size_t count, Pin pin) {
-  const Fixture f;
-  const Strategy s = Fixture::strategy(strategy_name);
+  const PartsFixture f;
+  const Strategy s = PartsFixture::strategy(strategy_name);
   OptimiseOptions o;
   OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
   const OptimiseResult ideal = optimiseStrategy(ctx, s);
@@ -106,8 +80,8 @@ TEST(PartsChoice, ExtensionChoiceIsTheBruteForceBestOverASmallCatalogue) {
 }
 
 TEST(PartsChoice, APartThatCannotDeflectAcrossTheSwingGivesNoBuildableDesign) {
-  const Fixture f;
-  const Strategy s = Fixture::strategy("torsion");
+  const PartsFixture f;
+  const Strategy s = PartsFixture::strategy("torsion");
   OptimiseOptions o;
   OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
   const OptimiseResult ideal = optimiseStrategy(ctx, s);
@@ -124,11 +98,11 @@ TEST(PartsChoice, APartThatCannotDeflectAcrossTheSwingGivesNoBuildableDesign) {
 TEST(PartsChoice, AnElementThatIsNotNeededGetsNoPart) {
   // An optimum whose torsion spring does nothing (not_needed) asks for no part; the counterweight
   // is made to the optimum, not bought.
-  const Fixture f(500);
+  const PartsFixture f(500);
   OptimiseOptions o;
   o.search = false;
   OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  OptimiseResult r = optimiseStrategy(ctx, Fixture::strategy("torsion+counterweight"));
+  OptimiseResult r = optimiseStrategy(ctx, PartsFixture::strategy("torsion+counterweight"));
   ASSERT_TRUE(r.summary.IsSolutionUsable());
   r.not_needed = {ElementKind::Torsion};
   const BuildableChoice b = chooseBuildable(ctx, r, builtinPartCatalogues());

@@ -128,15 +128,16 @@ TEST(StrategiesAllowed, NoneSinglesAndUsefulCombinations) {
 }
 
 // report.json equals optimise --json for the same design and seed (apart from timings), and
-// compare --json repeats exactly.
+// compare --json repeats exactly. With --parts ideal, for time: the buildable figures' agreement
+// between compare and optimise is checked by test_worst_case_dense.
 TEST(ReportCli, ReportNumbersEqualOptimiseAndCompareRepeats) {
   const std::string design = repoPath("designs/seed-6rss.json");
   const std::string dir = tempPath("cp_report_seed");
-  const CliRun rep = run({"report", design, "--samples", "700", "--out", dir, "--quiet"});
+  const CliRun rep = run({"report", design, "--samples", "700", "--parts", "ideal", "--out", dir, "--quiet"});
   ASSERT_EQ(rep.code, 0) << rep.err;
   const json report = json::parse(readTextFile(dir + "/report.json"));
   for (const char* strategy : {"torsion", "central"}) {
-    const CliRun o = run({"optimise", design, "--strategy", strategy, "--samples", "700", "--json", "--quiet"});
+    const CliRun o = run({"optimise", design, "--strategy", strategy, "--samples", "700", "--parts", "ideal", "--json", "--quiet"});
     ASSERT_EQ(o.code, 0) << o.err;
     json opt = json::parse(o.out);
     opt.erase("seconds");  // report.json has no timings: it is reproducible
@@ -148,8 +149,8 @@ TEST(ReportCli, ReportNumbersEqualOptimiseAndCompareRepeats) {
     ASSERT_FALSE(from_report.is_null());
     for (auto it = opt.begin(); it != opt.end(); ++it) EXPECT_EQ(from_report[it.key()], it.value()) << strategy << " " << it.key();
   }
-  const CliRun a = run({"compare", design, "--samples", "700", "--json", "--quiet"});
-  const CliRun b = run({"compare", design, "--samples", "700", "--json", "--quiet", "--threads", "1"});
+  const CliRun a = run({"compare", design, "--samples", "700", "--parts", "ideal", "--json", "--quiet"});
+  const CliRun b = run({"compare", design, "--samples", "700", "--parts", "ideal", "--json", "--quiet", "--threads", "1"});
   ASSERT_EQ(a.code, 0) << a.err;
   EXPECT_EQ(a.out, b.out);  // no timings in it, and the thread count does not matter
   EXPECT_EQ(json::parse(a.out), report);
@@ -157,7 +158,7 @@ TEST(ReportCli, ReportNumbersEqualOptimiseAndCompareRepeats) {
 
 TEST(ReportCli, HtmlIsSelfContainedAndTheRecommendationComesFirst) {
   const std::string dir = tempPath("cp_report_html");
-  ASSERT_EQ(run({"report", repoPath("designs/seed-6rss.json"), "--samples", "500", "--out", dir, "--quiet"}).code, 0);
+  ASSERT_EQ(run({"report", repoPath("designs/seed-6rss.json"), "--samples", "500", "--parts", "ideal", "--out", dir, "--quiet"}).code, 0);
   const std::string html = readTextFile(dir + "/index.html");
   for (const char* banned : {"http://", "https://", "<script", "<link", "src=", "@import", "url("}) {
     // The SVG namespace is a name, not a fetch: the only allowed URL.
@@ -184,7 +185,7 @@ TEST(ReportCli, CatalogueWhereNothingFitsIsReported) {
                                           {"speed_rpm": 100, "torque_Nm": 0}],
                   "sources": {"all": "test"}}],
      "sources": {"all": "test"}}]})");
-  const CliRun r = run({"compare", repoPath("designs/seed-6rss.json"), "--samples", "300", "--catalogue", cat, "--json", "--quiet"});
+  const CliRun r = run({"compare", repoPath("designs/seed-6rss.json"), "--samples", "300", "--parts", "ideal", "--catalogue", cat, "--json", "--quiet"});
   ASSERT_EQ(r.code, 0) << r.err;
   const json j = json::parse(r.out);
   EXPECT_TRUE(j["recommended_motor"].is_null());

@@ -754,35 +754,37 @@ double envelopeTorqueAt(const std::vector<EnvelopePoint>& env, double speed_rad_
   return 0.0;
 }
 
-std::vector<TorsionPart> parseTorsionPartsList(const std::string& text, const std::string& file_label) {
+namespace {
+
+// A counterpoise-parts/1 list of one kind: the header, and per entry the keys every part has (id,
+// unique; manufacturer; made_to_order; a part number unless made to order; the source), then
+// `fill` for the kind's own figures.
+template <class P, class Fill>
+std::vector<P> parsePartsList(const std::string& text, const std::string& file_label, const std::string& kind,
+                              std::initializer_list<std::string> own_keys, Fill fill) {
   const detail::Json j = detail::parseJsonWithPaths(text, file_label);
   const Cursor root(j, "", file_label);
   root.requireObject();
   root.allowOnlyKeys({"$schema", "format", "kind", "description", "parts"});
   root.at("format").oneOf({"counterpoise-parts/1"});
-  root.at("kind").oneOf({"torsion_spring"});
+  root.at("kind").oneOf({kind});
   const Cursor ps = root.at("parts");
   const std::size_t n = ps.arraySize(1, 100000);
-  std::vector<TorsionPart> out;
+  std::vector<std::string> keys = {"id", "manufacturer", "part_number", "made_to_order", "material", "source", "rate_tolerance_percent"};
+  keys.insert(keys.end(), own_keys.begin(), own_keys.end());
+  std::vector<P> out;
   std::set<std::string> ids;
   for (std::size_t i = 0; i < n; ++i) {
     const Cursor c = ps.at(i);
-    c.allowOnlyKeys({"id", "manufacturer", "part_number", "made_to_order", "material", "wire_diameter_mm", "outer_diameter_mm", "leg_length_mm", "wind",
-                     "rate_Nmm_per_deg", "max_deflection_deg", "max_torque_Nmm", "rate_tolerance_percent", "source", "mean_diameter_mm",
-                     "active_coils", "youngs_modulus_GPa"});
-    TorsionPart p;
+    c.allowOnlyKeys(keys);
+    P p;
     p.id = c.at("id").string();
     if (!ids.insert(p.id).second) c.at("id").fail("expected a unique id; \"" + p.id + "\" repeats");
     p.manufacturer = c.at("manufacturer").string();
     p.made_to_order = c.at("made_to_order").boolean();
     if (!c.at("part_number").raw().is_null()) p.part_number = c.at("part_number").string();
     if (!p.made_to_order && p.part_number.empty()) c.at("part_number").fail("expected a part number for a catalogue entry (made_to_order false)");
-    p.rate_Nm_per_rad = c.at("rate_Nmm_per_deg").positive(1e-3 * 180 / M_PI);
-    p.max_deflection_rad = c.at("max_deflection_deg").positive(M_PI / 180);
-    p.max_torque_Nm = c.at("max_torque_Nmm").positive(1e-3);
-    if (!c.at("wire_diameter_mm").raw().is_null()) p.wire_diameter_m = c.at("wire_diameter_mm").positive(1e-3);
-    if (!c.at("outer_diameter_mm").raw().is_null()) p.outer_diameter_m = c.at("outer_diameter_mm").positive(1e-3);
-    if (!c.at("leg_length_mm").raw().is_null()) p.leg_length_m = c.at("leg_length_mm").positive(1e-3);
+    fill(c, p);
     p.source = c.at("source").string();
     if (p.source.empty()) c.at("source").fail("expected the source of the figures");
     out.push_back(p);
@@ -790,43 +792,38 @@ std::vector<TorsionPart> parseTorsionPartsList(const std::string& text, const st
   return out;
 }
 
+}  // namespace
+
+std::vector<TorsionPart> parseTorsionPartsList(const std::string& text, const std::string& file_label) {
+  return parsePartsList<TorsionPart>(text, file_label, "torsion_spring",
+                                     {"wire_diameter_mm", "outer_diameter_mm", "leg_length_mm", "wind", "rate_Nmm_per_deg", "max_deflection_deg",
+                                      "max_torque_Nmm", "mean_diameter_mm", "active_coils", "youngs_modulus_GPa"},
+                                     [](const Cursor& c, TorsionPart& p) {
+                                       p.rate_Nm_per_rad = c.at("rate_Nmm_per_deg").positive(1e-3 * 180 / M_PI);
+                                       p.max_deflection_rad = c.at("max_deflection_deg").positive(M_PI / 180);
+                                       p.max_torque_Nm = c.at("max_torque_Nmm").positive(1e-3);
+                                       if (!c.at("wire_diameter_mm").raw().is_null()) p.wire_diameter_m = c.at("wire_diameter_mm").positive(1e-3);
+                                       if (!c.at("outer_diameter_mm").raw().is_null()) p.outer_diameter_m = c.at("outer_diameter_mm").positive(1e-3);
+                                       if (!c.at("leg_length_mm").raw().is_null()) p.leg_length_m = c.at("leg_length_mm").positive(1e-3);
+                                     });
+}
+
 std::vector<ExtensionPart> parseExtensionPartsList(const std::string& text, const std::string& file_label) {
-  const detail::Json j = detail::parseJsonWithPaths(text, file_label);
-  const Cursor root(j, "", file_label);
-  root.requireObject();
-  root.allowOnlyKeys({"$schema", "format", "kind", "description", "parts"});
-  root.at("format").oneOf({"counterpoise-parts/1"});
-  root.at("kind").oneOf({"extension_spring"});
-  const Cursor ps = root.at("parts");
-  const std::size_t n = ps.arraySize(1, 100000);
-  std::vector<ExtensionPart> out;
-  std::set<std::string> ids;
-  for (std::size_t i = 0; i < n; ++i) {
-    const Cursor c = ps.at(i);
-    c.allowOnlyKeys({"id", "manufacturer", "part_number", "made_to_order", "material", "outer_diameter_mm", "wire_diameter_mm", "free_length_mm",
-                     "initial_tension_N", "rate_N_per_mm", "max_extension_mm", "max_load_N", "rate_tolerance_percent", "end_type", "source",
-                     "mean_diameter_mm", "active_coils", "shear_modulus_GPa"});
-    ExtensionPart p;
-    p.id = c.at("id").string();
-    if (!ids.insert(p.id).second) c.at("id").fail("expected a unique id; \"" + p.id + "\" repeats");
-    p.manufacturer = c.at("manufacturer").string();
-    p.made_to_order = c.at("made_to_order").boolean();
-    if (!c.at("part_number").raw().is_null()) p.part_number = c.at("part_number").string();
-    if (!p.made_to_order && p.part_number.empty()) c.at("part_number").fail("expected a part number for a catalogue entry (made_to_order false)");
-    p.rate_N_per_m = c.at("rate_N_per_mm").positive(1e3);
-    p.initial_tension_N = c.at("initial_tension_N").nonNegative();
-    p.free_length_m = c.at("free_length_mm").positive(1e-3);
-    p.max_extension_m = c.at("max_extension_mm").positive(1e-3);
-    p.max_load_N = c.at("max_load_N").positive();
-    if (!c.at("wire_diameter_mm").raw().is_null()) p.wire_diameter_m = c.at("wire_diameter_mm").positive(1e-3);
-    if (!c.at("outer_diameter_mm").raw().is_null()) p.outer_diameter_m = c.at("outer_diameter_mm").positive(1e-3);
-    if (c.has("rate_tolerance_percent") && !c.at("rate_tolerance_percent").raw().is_null())
-      p.rate_tolerance_percent = c.at("rate_tolerance_percent").nonNegative();
-    p.source = c.at("source").string();
-    if (p.source.empty()) c.at("source").fail("expected the source of the figures");
-    out.push_back(p);
-  }
-  return out;
+  return parsePartsList<ExtensionPart>(
+      text, file_label, "extension_spring",
+      {"outer_diameter_mm", "wire_diameter_mm", "free_length_mm", "initial_tension_N", "rate_N_per_mm", "max_extension_mm", "max_load_N", "end_type",
+       "mean_diameter_mm", "active_coils", "shear_modulus_GPa"},
+      [](const Cursor& c, ExtensionPart& p) {
+        p.rate_N_per_m = c.at("rate_N_per_mm").positive(1e3);
+        p.initial_tension_N = c.at("initial_tension_N").nonNegative();
+        p.free_length_m = c.at("free_length_mm").positive(1e-3);
+        p.max_extension_m = c.at("max_extension_mm").positive(1e-3);
+        p.max_load_N = c.at("max_load_N").positive();
+        if (!c.at("wire_diameter_mm").raw().is_null()) p.wire_diameter_m = c.at("wire_diameter_mm").positive(1e-3);
+        if (!c.at("outer_diameter_mm").raw().is_null()) p.outer_diameter_m = c.at("outer_diameter_mm").positive(1e-3);
+        if (c.has("rate_tolerance_percent") && !c.at("rate_tolerance_percent").raw().is_null())
+          p.rate_tolerance_percent = c.at("rate_tolerance_percent").nonNegative();
+      });
 }
 
 std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::string& file_label) {

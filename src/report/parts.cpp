@@ -57,14 +57,21 @@ struct Candidate {
   }
 };
 
-ChosenPart chosen(const TorsionPart& p) {
+// What every catalogue entry has.
+template <class P>
+ChosenPart identity(const P& p, ElementKind element) {
   ChosenPart c;
-  c.element = ElementKind::Torsion;
+  c.element = element;
   c.id = p.id;
   c.manufacturer = p.manufacturer;
   c.part_number = p.part_number;
   c.source = p.source;
   c.made_to_order = p.made_to_order;
+  return c;
+}
+
+ChosenPart chosen(const TorsionPart& p) {
+  ChosenPart c = identity(p, ElementKind::Torsion);
   c.rate = p.rate_Nm_per_rad;
   c.max_deflection_rad = p.max_deflection_rad;
   c.max_torque_Nm = p.max_torque_Nm;
@@ -72,13 +79,7 @@ ChosenPart chosen(const TorsionPart& p) {
 }
 
 ChosenPart chosen(const ExtensionPart& p) {
-  ChosenPart c;
-  c.element = ElementKind::Extension;
-  c.id = p.id;
-  c.manufacturer = p.manufacturer;
-  c.part_number = p.part_number;
-  c.source = p.source;
-  c.made_to_order = p.made_to_order;
+  ChosenPart c = identity(p, ElementKind::Extension);
   c.rate = p.rate_N_per_m;
   c.initial_tension_N = p.initial_tension_N;
   c.free_length_m = p.free_length_m;

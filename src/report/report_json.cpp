@@ -27,6 +27,22 @@ OJson parametersJson(const OptimiseResult& r) {
   return out;
 }
 
+OJson worstPoseJson(const OptimiseResult& r, const Platform& platform, const DesignSpec& spec) {
+  return {{"pose", poseOffsetString(platform, r.worst.pose)},
+          {"pose_units", spec.units.length_name + "," + spec.units.angle_name},
+          {"leg", r.worst.leg + 1},
+          {"payload", platform.loads[static_cast<std::size_t>(r.worst.load)].name},
+          {"motor_torque_Nm", r.worst.torque_Nm},
+          {"found_in", r.worst.found_in}};
+}
+
+OJson limitMarginsJson(const OptimiseResult& r) {
+  OJson lim = OJson::array();
+  for (const LimitMargin& l : r.limits)
+    lim.push_back({{"limit", l.limit}, {"margin", l.margin}, {"unit", l.unit}, {"relative", l.relative}, {"holds", l.holds}});
+  return lim;
+}
+
 // The active bounds (limits.hpp), in the design's units and SI.
 OJson boundLimitsJson(const OptimiseResult& r, const DesignSpec& spec) {
   OJson out = OJson::array();
@@ -93,17 +109,9 @@ OJson optimiseJsonObject(const OptimiseResult& r, const Platform& platform, cons
   j["per_motor_peak_Nm"] = vec6(r.per_motor_peak_Nm);
   j["added_mass_kg"] = r.added_mass_kg;
   j["added_inertia_kgm2"] = vec6(r.added_inertia_kgm2);
-  OJson lim = OJson::array();
-  for (const LimitMargin& l : r.limits)
-    lim.push_back({{"limit", l.limit}, {"margin", l.margin}, {"unit", l.unit}, {"relative", l.relative}, {"holds", l.holds}});
-  j["limit_margins"] = lim;
+  j["limit_margins"] = limitMarginsJson(r);
   j["limits"] = boundLimitsJson(r, spec);
-  j["worst_pose"] = {{"pose", poseOffsetString(platform, r.worst.pose)},
-                     {"pose_units", spec.units.length_name + "," + spec.units.angle_name},
-                     {"leg", r.worst.leg + 1},
-                     {"payload", platform.loads[static_cast<std::size_t>(r.worst.load)].name},
-                     {"motor_torque_Nm", r.worst.torque_Nm},
-                     {"found_in", r.worst.found_in}};
+  j["worst_pose"] = worstPoseJson(r, platform, spec);
   j["summary"] = summaryJson(r.summary, with_seconds);
   return j;
 }
@@ -149,16 +157,8 @@ OJson buildableJson(const OptimiseResult& ideal, const BuildableChoice* b, const
     o["reduction_percent"] = r.reductionPercent();
     o["parameters"] = parametersJson(r);
     o["per_motor_peak_Nm"] = vec6(r.per_motor_peak_Nm);
-    OJson lim = OJson::array();
-    for (const LimitMargin& l : r.limits)
-      lim.push_back({{"limit", l.limit}, {"margin", l.margin}, {"unit", l.unit}, {"relative", l.relative}, {"holds", l.holds}});
-    o["limit_margins"] = lim;
-    o["worst_pose"] = {{"pose", poseOffsetString(platform, r.worst.pose)},
-                       {"pose_units", spec.units.length_name + "," + spec.units.angle_name},
-                       {"leg", r.worst.leg + 1},
-                       {"payload", platform.loads[static_cast<std::size_t>(r.worst.load)].name},
-                       {"motor_torque_Nm", r.worst.torque_Nm},
-                       {"found_in", r.worst.found_in}};
+    o["limit_margins"] = limitMarginsJson(r);
+    o["worst_pose"] = worstPoseJson(r, platform, spec);
     if (with_seconds) o["seconds"] = r.seconds;
   }
   return o;
