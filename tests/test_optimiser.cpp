@@ -545,35 +545,63 @@ TEST(OptimiserDerivatives, RowGradientsAndHessiansMatchFiniteDifferences) {
                     RowKind::TorsionDeflectionUpper, RowKind::TorsionDeflectionLower, RowKind::TorsionTorqueUpper,
                     RowKind::TorsionTorqueLower, RowKind::CentralAboveMin, RowKind::CentralBelowMax, RowKind::CentralForce})
     EXPECT_GT(seen[static_cast<std::size_t>(k)], 0) << toString(k);
+  // The batched gradients (the central state once per sample, the rows of a sample not adjacent)
+  // are the row-by-row ones.
+  std::vector<Row> mixed(rows.rbegin(), rows.rend());
+  std::rotate(mixed.begin(), mixed.begin() + 5, mixed.end());
+  std::vector<RowDerivatives> batch;
+  eval.derivativesOfRows(mixed, x.data(), 0.01, batch);
+  ASSERT_EQ(batch.size(), mixed.size());
+  for (std::size_t k = 0; k < mixed.size(); ++k) {
+    RowDerivatives d;
+    eval.derivatives(mixed[k], x.data(), 0.01, false, d);
+    EXPECT_EQ(batch[k].value, d.value) << toString(mixed[k].kind);
+    EXPECT_EQ(batch[k].dt, d.dt);
+    EXPECT_EQ(batch[k].grad, d.grad) << toString(mixed[k].kind);
+    EXPECT_TRUE(batch[k].hess.empty());
+  }
 }
 
-// The central wrench's Hessian, summed once per sample for every leg's torque row, equals the
-// rows' own Hessians.
-TEST(OptimiserDerivatives, CentralWrenchHessianPerSampleEqualsTheRowsHessians) {
-  const RowCase c(seedJson());
-  Strategy s;
-  s.central = true;
-  const CompensationModel model(c.platform, c.spec, s);
-  const ParameterLayout layout(model);
-  SamplePool pool(c.platform, true);
-  pool.addSamples(c.samples);
-  const ThetaPoints th;
-  const RowEvaluator eval(model, layout, pool, th, RowScales{0.04, 0.05});
-  std::vector<double> x(6);
-  for (int k = 0; k < 6; ++k) x[static_cast<std::size_t>(k)] = layout.bound(k).lo + 0.61 * (layout.bound(k).hi - layout.bound(k).lo);
-  for (int sample : {3, 11}) {
-    std::map<std::pair<int, int>, double> rows_h, wrench_h;
-    double w[6] = {};
-    for (int leg = 0; leg < 6; ++leg) {
-      RowDerivatives d;
-      eval.derivatives(Row{RowKind::TorqueLower, sample, leg}, x.data(), 0.0, true, d);
-      for (const auto& [ij, v] : d.hess) rows_h[ij] += v;
-      for (int cc = 0; cc < 6; ++cc) w[cc] += pool[static_cast<std::size_t>(sample)].wrench_to_torque(leg, cc) / 0.04;
+// The central spring's Hessians summed once per sample (wrench, length and push, weighted by the
+// rows' multipliers) equal the weighted sum of the rows' own Hessians, for a gas spring and a
+// central extension spring.
+TEST(OptimiserDerivatives, CentralHessiansPerSampleEqualTheRowsHessians) {
+  for (const char* kind : {"gas_spring", "extension_spring"}) {
+    json j = seedJson();
+    j["compensation"]["central_spring"]["kind"] = kind;
+    const RowCase c(j);
+    Strategy s;
+    s.central = true;
+    const CompensationModel model(c.platform, c.spec, s);
+    const ParameterLayout layout(model);
+    SamplePool pool(c.platform, true);
+    pool.addSamples(c.samples);
+    const ThetaPoints th;
+    const RowEvaluator eval(model, layout, pool, th, RowScales{0.04, 0.05});
+    std::vector<double> x(6);
+    for (int k = 0; k < 6; ++k) x[static_cast<std::size_t>(k)] = layout.bound(k).lo + 0.61 * (layout.bound(k).hi - layout.bound(k).lo);
+    std::map<std::pair<int, int>, double> rows_h, summed_h;
+    std::map<int, RowEvaluator::CentralWeights> weights;
+    double lambda = 0.3;
+    int rows = 0;
+    for (int sample : {3, 11}) {
+      std::vector<Row> at;
+      eval.rowsAtSample(sample, at);
+      for (const Row& r : at) {
+        lambda = std::fmod(lambda * 7.3 + 0.11, 1.0);  // distinct multipliers, fixed
+        RowDerivatives d;
+        eval.derivatives(r, x.data(), 0.0, true, d);
+        for (const auto& [ij, v] : d.hess) rows_h[ij] += lambda * v;
+        eval.addCentralHessianWeights(r, lambda, weights[sample]);
+        ++rows;
+      }
     }
+    EXPECT_EQ(rows, 2 * 15) << kind;
     std::vector<std::pair<std::pair<int, int>, double>> h;
-    eval.centralWrenchHessian(sample, x.data(), w, h);
-    for (const auto& [ij, v] : h) wrench_h[ij] += v;
-    for (const auto& [ij, v] : rows_h) EXPECT_NEAR(wrench_h[ij], v, 1e-12 * std::max(1.0, std::abs(v)));
+    eval.centralHessians(weights, x.data(), h);
+    for (const auto& [ij, v] : h) summed_h[ij] += v;
+    EXPECT_EQ(summed_h.size(), rows_h.size()) << kind;
+    for (const auto& [ij, v] : rows_h) EXPECT_NEAR(summed_h[ij], v, 1e-12 * std::max(1.0, std::abs(v))) << kind << " (" << ij.first << ", " << ij.second << ")";
   }
 }
 

@@ -269,27 +269,20 @@ class WorkingSetProgram : public NonlinearProgram {
     // Rows far from active carry multipliers near zero in the interior point: skip the smallest.
     const double cutoff = 1e-8 * lmax;
     RowDerivatives d;
-    // A torque row's central part is map(leg, .) . W(p): its Hessian is summed per sample,
-    // sum_c (sum_rows lambda alpha map(leg, c)) Hessian(W_c), one nested evaluation per sample.
-    std::map<int, std::array<double, 6>> wrench_weights;
+    // A row's central part (a torque row's map(leg, .) . W(p), a central row's length or push) is
+    // summed per sample: one nested evaluation per sample for all its rows (centralHessians).
+    std::map<int, RowEvaluator::CentralWeights> central_weights;
     const bool central = e_.layout().centralBlock() != nullptr;
     for (std::size_t r = 0; r < rows_.size(); ++r) {
       if (!(std::abs(lambda[r]) > cutoff)) continue;
       const Row& row = rows_[r];
       e_.derivatives(row, x.data(), 0.0, true, d, false);
       addHessian(d.hess, lambda[r], values);
-      if (central && isTorqueRow(row.kind)) {
-        const double alpha = (row.kind == RowKind::TorqueUpper ? -1.0 : 1.0) / e_.scales().torque_Nm;
-        auto& wgt = wrench_weights.emplace(row.index, std::array<double, 6>{}).first->second;
-        for (int c = 0; c < 6; ++c) wgt[static_cast<std::size_t>(c)] += lambda[r] * alpha * e_.pool()[static_cast<std::size_t>(row.index)].wrench_to_torque(row.leg, c);
-      }
+      if (central && !isThetaRow(row.kind)) e_.addCentralHessianWeights(row, lambda[r], central_weights[row.index]);
     }
-    std::vector<std::pair<std::pair<int, int>, double>> h;
-    for (const auto& [sample, wgt] : wrench_weights) {
-      h.clear();
-      e_.centralWrenchHessian(sample, x.data(), wgt.data(), h);
-      addHessian(h, 1.0, values);
-    }
+    std::vector<std::pair<std::pair<int, int>, double>> hc;
+    e_.centralHessians(central_weights, x.data(), hc);
+    addHessian(hc, 1.0, values);
     if (sigma != 0 && (o_.inertia_weight_Nm_per_kgm2 > 0 || o_.rms_weight > 0)) {
       std::vector<std::pair<std::pair<int, int>, double>> h;
       secondary(x, nullptr, &h, 0.0);
@@ -387,10 +380,10 @@ class WorkingSetProgram : public NonlinearProgram {
     const double t = y[nt_] * e_.scales().torque_Nm;
     g_.assign(rows_.size(), 0.0);
     jv_.assign(jac_.size(), 0.0);
-    RowDerivatives d;
+    e_.derivativesOfRows(rows_, x.data(), t, ds_);
     std::size_t k = 0;
     for (std::size_t r = 0; r < rows_.size(); ++r) {
-      e_.derivatives(rows_[r], x.data(), t, false, d);
+      const RowDerivatives& d = ds_[r];
       g_[r] = d.value;
       for (const auto& [idx, v] : d.grad) {
         const int p = pos_[static_cast<std::size_t>(idx)];
@@ -433,6 +426,7 @@ class WorkingSetProgram : public NonlinearProgram {
   std::vector<std::pair<int, int>> jac_, hess_;
   std::vector<int> row_nnz_, hidx_;
   std::vector<double> y_, g_, jv_, y0_;
+  std::vector<RowDerivatives> ds_;
   bool have_ = false;
   static constexpr double kProximal = 1e-7;
 };
@@ -493,9 +487,22 @@ ExchangeResult exchangeIpopt(const RowEvaluator& e, WorkingSet& ws, const std::v
       out = solveWithIpopt(prog, y, is);
       res.iterations += out.iterations;
     }
-    // A solve that ran out of iterations continues from where it stopped (a fresh barrier), twice
-    // at most: spring geometries converge slowly along their flat directions.
-    for (int again = 0; again < 2 && out.status_name == "Maximum_Iterations_Exceeded"; ++again) {
+    // A solve that ran out of iterations at a point that holds every held row stands: a fresh
+    // barrier from there first pushes the point off its bounds, and on the shipped designs such
+    // continuations ended higher, not lower (docs/optimise.md section 5.2). One that stopped
+    // outside a held row continues from where it stopped (a fresh barrier) until it holds, twice
+    // at most.
+    auto holdsHeldRows = [&](const std::vector<double>& yy) {
+      std::vector<double> yc = yy, xc;
+      for (std::size_t j = 0; j + 1 < yc.size(); ++j) yc[j] = std::max(0.0, std::min(1.0, yc[j]));
+      prog.toParameters(yc.data(), xc);
+      if (!std::all_of(xc.begin(), xc.end(), [](double v) { return std::isfinite(v); })) return false;
+      const double tc = feasibleT(e, ws, xc.data());
+      for (const Row& r : ws.rows)
+        if (!isTorqueRow(r.kind) && e.value(r, xc.data(), tc) < -o.tol) return false;
+      return true;
+    };
+    for (int again = 0; again < 2 && out.status_name == "Maximum_Iterations_Exceeded" && !holdsHeldRows(y); ++again) {
       is.warm_start = false;
       out = solveWithIpopt(prog, y, is);
       res.iterations += out.iterations;

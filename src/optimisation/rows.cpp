@@ -2,6 +2,7 @@
 
 #include <unsupported/Eigen/AutoDiff>
 #include <algorithm>
+#include <map>
 #include <tuple>
 
 #include "counterpoise/statics/batch_statics.hpp"
@@ -104,6 +105,37 @@ constexpr int kAd = kMaxElementSize;
 using AD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, kAd, 1>>;
 using AD2 = Eigen::AutoDiffScalar<Eigen::Matrix<AD1, kAd, 1>>;
 
+// A row's central-spring function of its sample's central state: a torque row's map(leg, .) . W,
+// a central row's length margin or signed push.
+template <class T>
+T centralRowFunction(const CompensationModel& m, const SamplePool& pool, const Row& r, const CentralStateT<T>& st) {
+  const CentralSpringSpec& cs = *m.central();
+  switch (r.kind) {
+    case RowKind::TorqueUpper:
+    case RowKind::TorqueLower: {
+      const PoolSample& s = pool[static_cast<std::size_t>(r.index)];
+      T tau(0.0);
+      for (int c = 0; c < 6; ++c) tau += s.wrench_to_torque(r.leg, c) * st.wrench(c);
+      return tau;
+    }
+    case RowKind::CentralAboveMin: return T(st.length_m - cs.min_length_m);
+    case RowKind::CentralBelowMax: return T(cs.max_length_m - st.length_m);
+    case RowKind::CentralForce: return cs.kind == CentralKind::GasSpring ? st.push_force_N : T(-st.push_force_N);
+    default: return T(0.0);
+  }
+}
+
+template <class T>
+CentralStateT<T> centralStateAtSample(const CompensationModel& m, const SamplePool& pool, int sample, const T* v, const T& lref) {
+  const PoolSample& s = pool[static_cast<std::size_t>(sample)];
+  return centralState<T>(fromArray<CentralParamsT, T>(v), *m.central(), s.pose.p_BP_B.cast<T>(), s.pose.R_BP.cast<T>(), m.platform().home, lref);
+}
+
+template <class T>
+T centralReference(const CompensationModel& m, const T* v) {
+  return centralReferenceLength(fromArray<CentralParamsT, T>(v), *m.central(), m.platform().home);
+}
+
 // The block function a row applies to one of its blocks (see rowAffine), over the block's values v.
 template <class T>
 T blockFunction(const CompensationModel& m, const SamplePool& pool, const ThetaPoints& th, const Row& r, const ElementBlock& b,
@@ -118,13 +150,7 @@ T blockFunction(const CompensationModel& m, const SamplePool& pool, const ThetaP
         case ElementKind::Extension: return extensionTorque(fromArray<ExtensionParamsT, T>(v), theta);
         case ElementKind::Counterweight:
           return counterweightTorque(fromArray<CounterweightParamsT, T>(v), theta, m.gravityAlongU(r.leg), m.gravityAlongW(r.leg));
-        case ElementKind::Central: {
-          const CentralStateT<T> st = centralState<T>(fromArray<CentralParamsT, T>(v), *m.central(), s.pose.p_BP_B.cast<T>(),
-                                                      s.pose.R_BP.cast<T>(), m.platform().home);
-          T tau(0.0);
-          for (int c = 0; c < 6; ++c) tau += s.wrench_to_torque(r.leg, c) * st.wrench(c);
-          return tau;
-        }
+        case ElementKind::Central: return centralRowFunction(m, pool, r, centralStateAtSample(m, pool, r.index, v, centralReference(m, v)));
       }
       return T(0.0);
     }
@@ -151,15 +177,7 @@ T blockFunction(const CompensationModel& m, const SamplePool& pool, const ThetaP
     }
     case RowKind::CentralAboveMin:
     case RowKind::CentralBelowMax:
-    case RowKind::CentralForce: {
-      const PoolSample& s = pool[static_cast<std::size_t>(r.index)];
-      const CentralSpringSpec& cs = *m.central();
-      const CentralStateT<T> st =
-          centralState<T>(fromArray<CentralParamsT, T>(v), cs, s.pose.p_BP_B.cast<T>(), s.pose.R_BP.cast<T>(), m.platform().home);
-      if (r.kind == RowKind::CentralAboveMin) return T(st.length_m - cs.min_length_m);
-      if (r.kind == RowKind::CentralBelowMax) return T(cs.max_length_m - st.length_m);
-      return cs.kind == CentralKind::GasSpring ? st.push_force_N : T(-st.push_force_N);
-    }
+    case RowKind::CentralForce: return centralRowFunction(m, pool, r, centralStateAtSample(m, pool, r.index, v, centralReference(m, v)));
   }
   return T(0.0);
 }
@@ -257,7 +275,7 @@ void RowEvaluator::derivatives(const Row& r, const double* x, double t, bool hes
   out.dt = a.beta;
   double sum = 0;
   forRowBlocks(layout_, r, [&](const ElementBlock& b) {
-    if (hessian && (central_hessian || b.kind != ElementKind::Central || !isTorqueRow(r.kind))) {
+    if (hessian && (central_hessian || b.kind != ElementKind::Central)) {
       AD2 v[kAd];
       for (int k = 0; k < b.size; ++k) {
         v[k].value() = AD1(x[b.offset + k], kAd, k);
@@ -284,25 +302,92 @@ void RowEvaluator::derivatives(const Row& r, const double* x, double t, bool hes
   out.value = a.alpha * sum + a.beta * t + a.gamma;
 }
 
-void RowEvaluator::centralWrenchHessian(int sample, const double* x, const double weight[6],
-                                        std::vector<std::pair<std::pair<int, int>, double>>& hess) const {
+void RowEvaluator::derivativesOfRows(const std::vector<Row>& rows, const double* x, double t, std::vector<RowDerivatives>& out) const {
+  out.resize(rows.size());
   const ElementBlock* c = layout_.centralBlock();
-  if (!c) return;
-  const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
+  // The central state with its gradient once per sample, for all the rows held there.
+  AD1 cv[kAd];
+  AD1 lref(0.0);
+  if (c) {
+    for (int k = 0; k < c->size; ++k) cv[k] = AD1(x[c->offset + k], kAd, k);
+    lref = centralReference(model_, cv);
+  }
+  std::map<int, CentralStateT<AD1>> states;
+  for (std::size_t k = 0; k < rows.size(); ++k) {
+    const Row& r = rows[k];
+    RowDerivatives& d = out[k];
+    const Affine a = rowAffine(*this, r);
+    d.grad.clear();
+    d.hess.clear();
+    d.dt = a.beta;
+    double sum = 0;
+    forRowBlocks(layout_, r, [&](const ElementBlock& b) {
+      AD1 f;
+      if (b.kind == ElementKind::Central) {
+        auto it = states.find(r.index);
+        if (it == states.end()) it = states.emplace(r.index, centralStateAtSample(model_, pool_, r.index, cv, lref)).first;
+        f = centralRowFunction(model_, pool_, r, it->second);
+      } else {
+        AD1 v[kAd];
+        for (int q = 0; q < b.size; ++q) v[q] = AD1(x[b.offset + q], kAd, q);
+        f = blockFunction<AD1>(model_, pool_, theta_, r, b, v);
+      }
+      sum += f.value();
+      for (int i = 0; i < b.size; ++i) d.grad.push_back({b.offset + i, a.alpha * f.derivatives()(i)});
+    });
+    d.value = a.alpha * sum + a.beta * t + a.gamma;
+  }
+}
+
+void RowEvaluator::addCentralHessianWeights(const Row& r, double lambda, CentralWeights& w) const {
+  const ElementBlock* c = layout_.centralBlock();
+  if (!c || isThetaRow(r.kind)) return;
+  // centralRowFunction is affine in the state: its coefficients from unit states.
+  const double a = lambda * rowAffine(*this, r).alpha;
+  CentralStateT<double> zero;
+  zero.wrench.setZero();
+  zero.length_m = zero.push_force_N = 0;
+  const double f0 = centralRowFunction(model_, pool_, r, zero);
+  for (int q = 0; q < 6; ++q) {
+    CentralStateT<double> u = zero;
+    u.wrench(q) = 1;
+    w.wrench[static_cast<std::size_t>(q)] += a * (centralRowFunction(model_, pool_, r, u) - f0);
+  }
+  CentralStateT<double> u = zero;
+  u.length_m = 1;
+  w.length += a * (centralRowFunction(model_, pool_, r, u) - f0);
+  u = zero;
+  u.push_force_N = 1;
+  w.push += a * (centralRowFunction(model_, pool_, r, u) - f0);
+}
+
+void RowEvaluator::centralHessians(const std::map<int, CentralWeights>& weights, const double* x,
+                                   std::vector<std::pair<std::pair<int, int>, double>>& hess) const {
+  const ElementBlock* c = layout_.centralBlock();
+  if (!c || weights.empty()) return;
   AD2 v[kAd];
   for (int k = 0; k < c->size; ++k) {
     v[k].value() = AD1(x[c->offset + k], kAd, k);
     v[k].derivatives() = Eigen::Matrix<AD1, kAd, 1>::Zero();
     v[k].derivatives()(k) = AD1(1.0, Eigen::Matrix<double, kAd, 1>::Zero());
   }
-  const CentralStateT<AD2> st =
-      centralState<AD2>(fromArray<CentralParamsT, AD2>(v), *model_.central(), s.pose.p_BP_B.cast<AD2>(), s.pose.R_BP.cast<AD2>(), model_.platform().home);
+  const CentralParamsT<AD2> p = fromArray<CentralParamsT, AD2>(v);
+  const CentralSpringSpec& cs = *model_.central();
+  const AD2 lref = centralReferenceLength(p, cs, model_.platform().home);
+  std::array<double, kAd * kAd> sum{};
+  for (const auto& [sample, w] : weights) {
+    const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
+    const CentralStateT<AD2> st = centralState<AD2>(p, cs, s.pose.p_BP_B.cast<AD2>(), s.pose.R_BP.cast<AD2>(), model_.platform().home, lref);
+    for (int i = 0; i < c->size; ++i)
+      for (int j = 0; j <= i; ++j) {
+        double h = w.length * st.length_m.derivatives()(i).derivatives()(j) + w.push * st.push_force_N.derivatives()(i).derivatives()(j);
+        for (int q = 0; q < 6; ++q) h += w.wrench[static_cast<std::size_t>(q)] * st.wrench(q).derivatives()(i).derivatives()(j);
+        sum[static_cast<std::size_t>(i * kAd + j)] += h;
+      }
+  }
   for (int i = 0; i < c->size; ++i)
-    for (int j = 0; j <= i; ++j) {
-      double h = 0;
-      for (int q = 0; q < 6; ++q) h += weight[q] * st.wrench(q).derivatives()(i).derivatives()(j);
-      if (h != 0) hess.push_back({{c->offset + i, c->offset + j}, h});
-    }
+    for (int j = 0; j <= i; ++j)
+      if (const double h = sum[static_cast<std::size_t>(i * kAd + j)]; h != 0) hess.push_back({{c->offset + i, c->offset + j}, h});
 }
 
 double RowEvaluator::compensationTorque(int sample, int leg, const double* x) const {

@@ -110,9 +110,11 @@ T centralReferenceLength(const CentralParamsT<T>& p, const CentralSpringSpec& cs
 
 // Anchor `depth` below the platform's home origin (along -z_B), attachment in P. The force is
 // preload_N at the reference length (centralReferenceLength).
+// `lref` is centralReferenceLength(p, cs, home), which depends on the parameters alone: callers
+// that evaluate many poses at one parameter set compute it once.
 template <class T>
 CentralStateT<T> centralState(const CentralParamsT<T>& p, const CentralSpringSpec& cs, const Vec3T<T>& p_BP_B, const Mat3T<T>& R_BP,
-                              const Pose& home) {
+                              const Pose& home, const T& lref) {
   using std::sqrt;
   CentralStateT<T> st;
   const Vec3T<T> att(p.attachment_x_m, p.attachment_y_m, p.attachment_z_m);
@@ -120,13 +122,18 @@ CentralStateT<T> centralState(const CentralParamsT<T>& p, const CentralSpringSpe
   Vec3T<T> d = p_BP_B + arm - home.p_BP_B.template cast<T>();
   d(2) += p.anchor_depth_m;
   st.length_m = sqrt(d.squaredNorm());
-  const T lref = centralReferenceLength(p, cs, home);
   st.push_force_N = cs.kind == CentralKind::GasSpring ? T(p.preload_N + p.stiffness_N_per_m * (lref - st.length_m))
                                                       : T(-(p.preload_N + p.stiffness_N_per_m * (st.length_m - lref)));
   const Vec3T<T> f = d * (st.push_force_N / st.length_m);
   st.wrench.template head<3>() = f;
   st.wrench.template tail<3>() = arm.cross(f);
   return st;
+}
+
+template <class T>
+CentralStateT<T> centralState(const CentralParamsT<T>& p, const CentralSpringSpec& cs, const Vec3T<T>& p_BP_B, const Mat3T<T>& R_BP,
+                              const Pose& home) {
+  return centralState<T>(p, cs, p_BP_B, R_BP, home, centralReferenceLength(p, cs, home));
 }
 
 // ---- A strategy's parameters and its constant model -----------------------------------------

@@ -9,8 +9,10 @@
 // each leg's range in the workspace (ThetaPoints); torque and central rows are at poses (SamplePool).
 // Each row has one definition (value and derivatives come from the same template), used by the
 // exchange's violation scan, by Ipopt and by the LP.
-#include <utility>
 #include <algorithm>
+#include <array>
+#include <map>
+#include <utility>
 #include <vector>
 
 #include "counterpoise/optimisation/layout.hpp"
@@ -117,13 +119,25 @@ class RowEvaluator {
   // Value of a row at flat parameters x and t (N m).
   double value(const Row& r, const double* x, double t) const;
   // Value, gradient and (when `hessian`) the exact Hessian by nested automatic differentiation.
-  // With `central_hessian` false a torque row's central-spring block gets no Hessian: the caller
-  // sums the wrench's Hessians once per sample instead (centralWrenchHessian).
+  // With `central_hessian` false the central-spring block gets no Hessian: the caller collects the
+  // row's weights (addCentralHessianWeights) and sums the Hessians once per sample (centralHessians).
   void derivatives(const Row& r, const double* x, double t, bool hessian, RowDerivatives& out, bool central_hessian = true) const;
-  // sum_c weight_c * Hessian of the central wrench's component c at a sample, over the central
-  // block (one nested-AD evaluation for all six legs' torque rows there); appended to `hess`.
-  void centralWrenchHessian(int sample, const double* x, const double weight[6],
-                            std::vector<std::pair<std::pair<int, int>, double>>& hess) const;
+  // Values and gradients (no Hessians) of many rows, the central state once per sample: the same
+  // numbers as derivatives() row by row.
+  void derivativesOfRows(const std::vector<Row>& rows, const double* x, double t, std::vector<RowDerivatives>& out) const;
+  // Weights of one sample's central-spring quantities in a weighted sum of row Hessians.
+  struct CentralWeights {
+    std::array<double, 6> wrench{};
+    double length = 0, push = 0;
+  };
+  // Adds `lambda` times row r's dependence on its sample's central wrench, length and push
+  // (nothing for a row without the central block).
+  void addCentralHessianWeights(const Row& r, double lambda, CentralWeights& w) const;
+  // sum over samples of the weighted Hessians of the central wrench, length and push over the
+  // central block: one nested-AD evaluation per sample (the reference length once for all);
+  // appended to `hess`.
+  void centralHessians(const std::map<int, CentralWeights>& weights, const double* x,
+                       std::vector<std::pair<std::pair<int, int>, double>>& hess) const;
   // Every row at a sample (or theta point), values computed once per sample (the central wrench
   // once for all six legs); appends those below -tol as (violation, row).
   void violationsAtSample(int sample, const double* x, double t, double tol, std::vector<std::pair<double, Row>>& out) const;
