@@ -198,6 +198,19 @@ TEST(PartsChoice, TheDesignsToleranceTakesThePlaceOfTheCatalogues) {
   EXPECT_EQ(b.corners[0].factors, std::vector<double>{0.95});
   EXPECT_EQ(b.corners[1].factors, std::vector<double>{1.05});
   EXPECT_GE(b.tolerance_worst_case_Nm, b.result.peak_worst_case_Nm);
+  EXPECT_EQ(b.tolerance_note.find("states no"), std::string::npos) << b.tolerance_note;
+}
+
+// A part that states no tolerance, in a design that gives none, is said to be at its nominal rate,
+// in the words next to the worst case (no corners to evaluate).
+TEST(PartsChoice, APartWithNoStatedToleranceIsSaidToBeAtItsNominalRate) {
+  const PartsFixture f;
+  const BuildableChoice b = torsionChoiceFromOne(f, torsionPart("plain", 0.010, 300));
+  ASSERT_TRUE(b.evaluated) << b.note;
+  EXPECT_TRUE(b.corners.empty());
+  EXPECT_EQ(b.tolerance_note,
+            "plain states no rate tolerance and the design gives none (compensation.tolerances.torsion_rate_percent): this worst case is at "
+            "its nominal rate");
 }
 
 }  // namespace

@@ -165,11 +165,20 @@ void evaluateToleranceCorners(OptimiseContext& ctx, const Strategy& s, const Des
   std::vector<Axis> axes;
   for (std::size_t k = 0; k < c.parts.size(); ++k) {
     if (c.parts[k].tolerance_percent > 0) axes.push_back({k, false});
+    else {
+      // Said next to the number: an unstated tolerance is not a zero one.
+      const ElementKind e = c.parts[k].element;
+      const char* what = e == ElementKind::Central ? "force" : "rate";
+      const char* key = e == ElementKind::Torsion ? "torsion_rate_percent" : e == ElementKind::Extension ? "extension_rate_percent" : "central_force_percent";
+      c.tolerance_note += fmt::format("{}{} states no {} tolerance and the design gives none (compensation.tolerances.{}): this worst case is at its "
+                                      "nominal {}",
+                                      c.tolerance_note.empty() ? "" : "; ", c.parts[k].id, what, key, what);
+    }
     if (c.parts[k].element == ElementKind::Central && c.parts[k].friction_N > 0) axes.push_back({k, true});
   }
   if (axes.empty()) return;
   if (CompensationModel(ctx.platform(), pinned, s).sets() != 1) {
-    c.tolerance_note = "tolerance corners not evaluated: the design's elements are not shared by all six motors";
+    c.tolerance_note += std::string(c.tolerance_note.empty() ? "" : "; ") + "tolerance corners not evaluated: the design's elements are not shared by all six motors";
     return;
   }
   const DesignSpec fixed = fixedAt(pinned, s, nominal.params);
@@ -210,7 +219,7 @@ void evaluateToleranceCorners(OptimiseContext& ctx, const Strategy& s, const Des
     corner.usable = r.summary.IsSolutionUsable();
     corner.status = toString(r.summary.termination) + (r.summary.message.empty() ? "" : " (" + r.summary.message + ")");
     c.tolerance_worst_case_Nm = std::max(c.tolerance_worst_case_Nm, r.peak_worst_case_Nm);
-    if (!corner.usable && c.tolerance_note.empty()) c.tolerance_note = "at " + corner.label + ": " + corner.status;
+    if (!corner.usable) c.tolerance_note += (c.tolerance_note.empty() ? "at " : "; at ") + corner.label + ": " + corner.status;
     c.corners.push_back(std::move(corner));
   }
 }

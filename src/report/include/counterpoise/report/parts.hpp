@@ -76,7 +76,7 @@ struct BuildableChoice {
   // optimised: the optimiser minimises the nominal worst case.
   std::vector<ToleranceCorner> corners;
   double tolerance_worst_case_Nm = 0;
-  std::string tolerance_note;  // why corners were not evaluated, or which limit fails at one
+  std::string tolerance_note;  // parts with no stated tolerance, why corners were not evaluated, corners where a limit fails
 };
 
 // The nearest parts of one element to the ideal, as used by chooseBuildable (exposed for tests):
