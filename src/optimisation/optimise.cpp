@@ -692,9 +692,10 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
       const std::vector<Found> fb = full ? searchMotorTorques(ctx, w.model, p, startsFrom(ctx, vb, x.data(), 2), threads) : std::vector<Found>{};
       res.searched_poses += static_cast<int>(fc.size() + fa.size() + fb.size());
       const PoolPeak pool_peak = peakOver(eval, x.data(), threads);
-      const PoolPeak pa = peakOver(va, x.data(), threads), pb = peakOver(vb, x.data(), threads);
-      double seeded[2] = {std::max(pool_peak.peak, pa.peak), std::max(pool_peak.peak, pb.peak)};
-      Vec6 per_motor = pool_peak.per_motor.cwiseMax(pa.per_motor).cwiseMax(pb.per_motor);
+      // The validation sets' own peaks matter only to the round that ends the loop: they join
+      // `seeded` and `per_motor` there (maxima, so the order does not matter).
+      double seeded[2] = {pool_peak.peak, pool_peak.peak};
+      Vec6 per_motor = pool_peak.per_motor;
       double best = 0;
       const Found* best_found = nullptr;
       int added = 0;
@@ -767,6 +768,10 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
       full = false;
       if (added == 0 && !violated) {
         // Converged: this round's searches are the final parameters' worst case.
+        const PoolPeak pa = peakOver(va, x.data(), threads), pb = peakOver(vb, x.data(), threads);
+        seeded[0] = std::max(seeded[0], pa.peak);
+        seeded[1] = std::max(seeded[1], pb.peak);
+        per_motor = per_motor.cwiseMax(pa.per_motor).cwiseMax(pb.per_motor);
         search_converged = true;
         res.per_motor_peak_Nm = per_motor;
         res.search_spread = std::abs(seeded[0] - seeded[1]) / std::max(1e-300, std::max(seeded[0], seeded[1]));
