@@ -603,6 +603,39 @@ TEST(OptimiserDerivatives, CentralHessiansPerSampleEqualTheRowsHessians) {
     EXPECT_EQ(summed_h.size(), rows_h.size()) << kind;
     for (const auto& [ij, v] : rows_h) EXPECT_NEAR(summed_h[ij], v, 1e-12 * std::max(1.0, std::abs(v))) << kind << " (" << ij.first << ", " << ij.second << ")";
   }
+  // As the exchange uses it, every element on: each row's Hessian without its central block
+  // (central_hessian false) plus the per-sample sums is each row's full Hessian, no block
+  // skipped or counted twice.
+  const RowCase c(seedWithTorsionLimits());
+  const CompensationModel model(c.platform, c.spec, c.all);
+  const ParameterLayout layout(model);
+  SamplePool pool(c.platform, true);
+  pool.addSamples(c.samples);
+  const ThetaPoints th = spreadThetaPoints({{{-0.5, 0.6}, {-0.5, 0.6}, {-0.5, 0.6}, {-0.5, 0.6}, {-0.5, 0.6}, {-0.5, 0.6}}}, 5);
+  const RowEvaluator eval(model, layout, pool, th, RowScales{0.04, 0.05});
+  std::vector<double> x(static_cast<std::size_t>(layout.size()));
+  for (int k = 0; k < layout.size(); ++k) x[static_cast<std::size_t>(k)] = layout.bound(k).lo + 0.43 * (layout.bound(k).hi - layout.bound(k).lo);
+  std::vector<Row> rows;
+  for (int sample : {2, 19}) eval.rowsAtSample(sample, rows);
+  for (int leg : {1, 4}) eval.rowsAtTheta(leg, 3, rows);
+  std::map<std::pair<int, int>, double> full_h, split_h;
+  std::map<int, RowEvaluator::CentralWeights> weights;
+  double lambda = 0.2;
+  for (const Row& r : rows) {
+    lambda = std::fmod(lambda * 5.7 + 0.13, 1.0);
+    RowDerivatives d;
+    eval.derivatives(r, x.data(), 0.0, true, d);
+    for (const auto& [ij, v] : d.hess) full_h[ij] += lambda * v;
+    eval.derivatives(r, x.data(), 0.0, true, d, false);
+    for (const auto& [ij, v] : d.hess) split_h[ij] += lambda * v;
+    if (!isThetaRow(r.kind)) eval.addCentralHessianWeights(r, lambda, weights[r.index]);
+  }
+  std::vector<std::pair<std::pair<int, int>, double>> h;
+  eval.centralHessians(weights, x.data(), h);
+  for (const auto& [ij, v] : h) split_h[ij] += v;
+  ASSERT_FALSE(full_h.empty());
+  for (const auto& [ij, v] : full_h) EXPECT_NEAR(split_h[ij], v, 1e-12 * std::max(1.0, std::abs(v))) << "(" << ij.first << ", " << ij.second << ")";
+  for (const auto& [ij, v] : split_h) EXPECT_TRUE(full_h.count(ij) || std::abs(v) < 1e-15) << "(" << ij.first << ", " << ij.second << ")";
 }
 
 TEST(OptimiserDerivatives, IpoptSecondOrderDerivativeTestFindsNoErrors) {

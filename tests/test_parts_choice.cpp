@@ -209,8 +209,19 @@ TEST(PartsChoice, APartWithNoStatedToleranceIsSaidToBeAtItsNominalRate) {
   ASSERT_TRUE(b.evaluated) << b.note;
   EXPECT_TRUE(b.corners.empty());
   EXPECT_EQ(b.tolerance_note,
-            "plain states no rate tolerance and the design gives none (compensation.tolerances.torsion_rate_percent): this worst case is at "
-            "its nominal rate");
+            "plain states no rate tolerance and the design gives none (compensation.tolerances.torsion_spring_rate_percent): its rate is "
+            "nominal in this worst case");
+  // The key the note names is the design file's: set there to 0, the tolerance is given (as none).
+  PartsFixture f0;
+  json j = json::parse(readTextFile(test::repoPath("designs/seed-6rss.json")));
+  j["compensation"]["tolerances"] = {{"torsion_spring_rate_percent", 0}};
+  f0.spec = parseDesignText(j.dump(), "tolerance0.json");
+  ASSERT_TRUE(f0.spec.compensation->tolerances.torsion_rate_percent.has_value());
+  const BuildableChoice b0 = torsionChoiceFromOne(f0, torsionPart("plain", 0.010, 300));
+  ASSERT_TRUE(b0.evaluated) << b0.note;
+  EXPECT_EQ(b0.parts[0].tolerance_source, "design");
+  EXPECT_TRUE(b0.corners.empty());
+  EXPECT_EQ(b0.tolerance_note, "");
 }
 
 }  // namespace

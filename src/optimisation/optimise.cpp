@@ -116,13 +116,30 @@ std::vector<ElementKind> elementsDoingNothing(const ParameterLayout& layout, con
 // so that the starts reach different local maxima rather than one twice. When too few are that
 // far apart, the highest remaining fill in.
 constexpr double kStartSpread = 0.15;
-void poolStarts(const OptimiseContext& ctx, const RowEvaluator& e, const double* x, int count, std::vector<std::vector<int>>& out) {
+
+// Every pool sample's motor torques at x (upper and lower over the payload cases), in parallel:
+// one pass serves the pool's peak and its starts.
+struct PoolTorques {
+  std::vector<Vec6> up, lo;
+};
+PoolTorques poolTorques(const RowEvaluator& e, const double* x, int threads) {
+  PoolTorques t;
+  const int n = static_cast<int>(e.pool().size());
+  t.up.resize(static_cast<std::size_t>(n));
+  t.lo.resize(static_cast<std::size_t>(n));
+  parallelChunks(n, std::max(1, std::min(threads, n / 2048 + 1)), [&](int b, int en, int) {
+    for (int j = b; j < en; ++j) e.motorTorques(j, x, t.up[static_cast<std::size_t>(j)], t.lo[static_cast<std::size_t>(j)]);
+  });
+  return t;
+}
+
+void poolStarts(const OptimiseContext& ctx, const RowEvaluator& e, const PoolTorques& tq, int count, std::vector<std::vector<int>>& out) {
   const int n = static_cast<int>(e.pool().size());
   const std::vector<Target> targets = motorTargets();
   out.assign(targets.size(), {});
   if (n == 0) return;
-  std::vector<Vec6> up(static_cast<std::size_t>(n)), lo(static_cast<std::size_t>(n));
-  for (int j = 0; j < n; ++j) e.motorTorques(j, x, up[static_cast<std::size_t>(j)], lo[static_cast<std::size_t>(j)]);
+  const std::vector<Vec6>& up = tq.up;
+  const std::vector<Vec6>& lo = tq.lo;
   const PeakSearch box(ctx.platform(), ctx.workspace(), nullptr, nullptr);
   const Vec6 scale = (box.upper() - box.lower()).cwiseMax(1e-12).cwiseInverse();
   std::vector<int> idx(static_cast<std::size_t>(n));
@@ -204,38 +221,25 @@ struct PoolPeak {
   int sample = -1;
   Vec6 per_motor = Vec6::Zero();
 };
-PoolPeak peakOver(const RowEvaluator& e, const double* x, int threads) {
+// The first sample at the highest |torque| (as a serial scan), and each motor's highest.
+PoolPeak peakOf(const PoolTorques& t) {
   PoolPeak r;
-  const int n = static_cast<int>(e.pool().size());
-  const int th = std::max(1, std::min(threads, n / 2048 + 1));
-  std::vector<PoolPeak> parts(static_cast<std::size_t>(th));
-  parallelChunks(n, th, [&](int b, int en, int k) {
-    Vec6 up, lo;
-    PoolPeak& p = parts[static_cast<std::size_t>(k)];
-    for (int j = b; j < en; ++j) {
-      e.motorTorques(j, x, up, lo);
-      const Vec6 a = up.cwiseAbs().cwiseMax(lo.cwiseAbs());
-      p.per_motor = p.per_motor.cwiseMax(a);
-      if (a.maxCoeff() > p.peak) {
-        p.peak = a.maxCoeff();
-        p.sample = j;
-      }
-    }
-  });
-  for (const PoolPeak& p : parts) {
-    r.per_motor = r.per_motor.cwiseMax(p.per_motor);
-    if (p.peak > r.peak) {
-      r.peak = p.peak;
-      r.sample = p.sample;
+  for (std::size_t j = 0; j < t.up.size(); ++j) {
+    const Vec6 a = t.up[j].cwiseAbs().cwiseMax(t.lo[j].cwiseAbs());
+    r.per_motor = r.per_motor.cwiseMax(a);
+    if (a.maxCoeff() > r.peak) {
+      r.peak = a.maxCoeff();
+      r.sample = static_cast<int>(j);
     }
   }
   return r;
 }
+PoolPeak peakOver(const RowEvaluator& e, const double* x, int threads) { return peakOf(poolTorques(e, x, threads)); }
 
 // Top starts per target from a pool, as poses.
-std::vector<std::vector<Pose>> startsFrom(const OptimiseContext& ctx, const RowEvaluator& e, const double* x, int count) {
+std::vector<std::vector<Pose>> startsFrom(const OptimiseContext& ctx, const RowEvaluator& e, const PoolTorques& tq, int count) {
   std::vector<std::vector<int>> idx;
-  poolStarts(ctx, e, x, count, idx);
+  poolStarts(ctx, e, tq, count, idx);
   std::vector<std::vector<Pose>> out(idx.size());
   for (std::size_t t = 0; t < idx.size(); ++t)
     for (int j : idx[t]) out[t].push_back(e.pool()[static_cast<std::size_t>(j)].pose);
@@ -685,13 +689,14 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
       progress("peak search " + strategy.name(), round + 1, opt.max_search_rounds);
       ++res.search_rounds;
       const CompensationParams p = w.layout.unpack(x.data());
-      std::vector<std::vector<Pose>> common = startsFrom(ctx, eval, x.data(), 2);
+      const PoolTorques pool_torques = poolTorques(eval, x.data(), threads);
+      std::vector<std::vector<Pose>> common = startsFrom(ctx, eval, pool_torques, 2);
       mergeStarts(common, boundaryStartsFor(ctx, w.model, p, 1));
       const std::vector<Found> fc = searchMotorTorques(ctx, w.model, p, common, threads);
-      const std::vector<Found> fa = full ? searchMotorTorques(ctx, w.model, p, startsFrom(ctx, va, x.data(), 2), threads) : std::vector<Found>{};
-      const std::vector<Found> fb = full ? searchMotorTorques(ctx, w.model, p, startsFrom(ctx, vb, x.data(), 2), threads) : std::vector<Found>{};
+      const std::vector<Found> fa = full ? searchMotorTorques(ctx, w.model, p, startsFrom(ctx, va, poolTorques(va, x.data(), threads), 2), threads) : std::vector<Found>{};
+      const std::vector<Found> fb = full ? searchMotorTorques(ctx, w.model, p, startsFrom(ctx, vb, poolTorques(vb, x.data(), threads), 2), threads) : std::vector<Found>{};
       res.searched_poses += static_cast<int>(fc.size() + fa.size() + fb.size());
-      const PoolPeak pool_peak = peakOver(eval, x.data(), threads);
+      const PoolPeak pool_peak = peakOf(pool_torques);
       // The validation sets' own peaks matter only to the round that ends the loop: they join
       // `seeded` and `per_motor` there (maxima, so the order does not matter).
       double seeded[2] = {pool_peak.peak, pool_peak.peak};

@@ -106,7 +106,8 @@ using AD1 = Eigen::AutoDiffScalar<Eigen::Matrix<double, kAd, 1>>;
 using AD2 = Eigen::AutoDiffScalar<Eigen::Matrix<AD1, kAd, 1>>;
 
 // A row's central-spring function of its sample's central state: a torque row's map(leg, .) . W,
-// a central row's length margin or signed push.
+// a central row's length margin or signed push. It must stay affine in the state:
+// addCentralHessianWeights reads its coefficients off unit states.
 template <class T>
 T centralRowFunction(const CompensationModel& m, const SamplePool& pool, const Row& r, const CentralStateT<T>& st) {
   const CentralSpringSpec& cs = *m.central();

@@ -163,18 +163,22 @@ void evaluateToleranceCorners(OptimiseContext& ctx, const Strategy& s, const Des
     bool friction;  // the friction band: 0 or + F_R; else the tolerance: 1 -/+ t
   };
   std::vector<Axis> axes;
+  std::vector<std::size_t> unstated;  // parts with no tolerance from the catalogue or the design
   for (std::size_t k = 0; k < c.parts.size(); ++k) {
     if (c.parts[k].tolerance_percent > 0) axes.push_back({k, false});
-    else {
-      // Said next to the number: an unstated tolerance is not a zero one.
-      const ElementKind e = c.parts[k].element;
-      const char* what = e == ElementKind::Central ? "force" : "rate";
-      const char* key = e == ElementKind::Torsion ? "torsion_rate_percent" : e == ElementKind::Extension ? "extension_rate_percent" : "central_force_percent";
-      c.tolerance_note += fmt::format("{}{} states no {} tolerance and the design gives none (compensation.tolerances.{}): this worst case is at its "
-                                      "nominal {}",
-                                      c.tolerance_note.empty() ? "" : "; ", c.parts[k].id, what, key, what);
-    }
+    else if (c.parts[k].tolerance_source.empty()) unstated.push_back(k);
     if (c.parts[k].element == ElementKind::Central && c.parts[k].friction_N > 0) axes.push_back({k, true});
+  }
+  // Said next to the number: an unstated tolerance is not a zero one.
+  for (std::size_t k : unstated) {
+    const ElementKind e = c.parts[k].element;
+    const char* what = e == ElementKind::Central ? "force" : "rate";
+    const char* key = e == ElementKind::Torsion     ? "torsion_spring_rate_percent"
+                      : e == ElementKind::Extension ? "extension_spring_rate_percent"
+                                                    : "central_spring_force_percent";
+    c.tolerance_note += fmt::format("{}{} states no {} tolerance and the design gives none (compensation.tolerances.{}): its {} is nominal in {}",
+                                    c.tolerance_note.empty() ? "" : "; ", c.parts[k].id, what, key, what,
+                                    axes.empty() ? "this worst case" : "every corner");
   }
   if (axes.empty()) return;
   if (CompensationModel(ctx.platform(), pinned, s).sets() != 1) {
