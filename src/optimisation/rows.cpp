@@ -32,7 +32,8 @@ bool isThetaRow(RowKind k) { return k >= RowKind::ExtensionAboveFree && k <= Row
 bool Row::operator<(const Row& o) const { return std::tie(kind, index, leg) < std::tie(o.kind, o.index, o.leg); }
 
 void SamplePool::addSamples(const WorkspaceSamples& w) {
-  samples_.reserve(samples_.size() + w.size());
+  // Room for the poses the peak search adds (addPose) without moving the whole pool.
+  samples_.reserve(samples_.size() + w.size() + kAddedRoom);
   PoseBatch batch;
   BatchData data;
   const double l = platform_.crank_length_m, inv_lc = 1.0 / platform_.characteristic_length_m;

@@ -31,6 +31,13 @@ struct PoolSample {
 class SamplePool {
  public:
   SamplePool(const Platform& platform, bool wrench_map) : platform_(platform), wrench_map_(wrench_map) {}
+  // A copy keeps room for the poses its owner's peak search adds (addPose) without moving it all.
+  SamplePool(const SamplePool& o) : platform_(o.platform_), wrench_map_(o.wrench_map_) {
+    samples_.reserve(o.samples_.size() + kAddedRoom);
+    samples_.assign(o.samples_.begin(), o.samples_.end());
+  }
+  SamplePool(SamplePool&&) = default;
+  static constexpr std::size_t kAddedRoom = 256;
   // Reachable workspace samples, through the batched statics.
   void addSamples(const WorkspaceSamples& samples);
   // One reachable pose (the peak search's); returns its index.
