@@ -203,5 +203,43 @@ TEST(DutyCycle, TheSupplyVoltagePicksEachMotorsRating) {
   EXPECT_EQ(motorWithVoltage("MG996R", 4.8), "MG996R (4.8 V)");
 }
 
+// A gas spring's friction band along the cycle (centralFrictionTorques): the motors' extra work
+// over the whole trace is F_R times the spring's compressing travel, the falls of its length from
+// step to step summed (trapezoidal power against a Riemann sum of lengths: both converge at
+// second order in the step, here 2 ms: 5e-6 relative).
+TEST(DutyCycle, AGasSpringsFrictionBandDoesWorkFRTimesItsCompressingTravel) {
+  const Seed s;
+  ASSERT_TRUE(s.trace.ok) << s.trace.message;
+  Strategy st;
+  std::string err;
+  ASSERT_TRUE(parseStrategy("central", st, err));
+  const CompensationModel comp(s.platform, s.spec, st);
+  CompensationParams cp = comp.neutral();
+  cp.central->preload_N = 2.0;
+  cp.central->stiffness_N_per_m = 20.0;
+  cp.central->anchor_depth_m = 0.15;
+  cp.central->attachment_x_m = 0.004;
+  const double f_r = 0.4;
+  const DutyCycleDemand d0 = demandOnCycle(s.trace, s.platform, &comp, &cp, Vec6::Zero(), 0.0);
+  const DutyCycleDemand d1 = demandOnCycle(s.trace, s.platform, &comp, &cp, Vec6::Zero(), f_r);
+  ASSERT_TRUE(d0.ok && d1.ok);
+  const std::size_t n = s.trace.states.size();
+  auto power = [&](std::size_t k) { return (d1.tau_max_Nm[k] - d0.tau_max_Nm[k]).dot(s.trace.omega_rad_s[k]); };
+  auto length = [&](std::size_t k) {
+    const Vec6& q = s.trace.states[k].q;
+    const Pose x = poseFromOffset(s.platform, q.head<3>(), q.tail<3>());
+    return centralState<double>(*cp.central, *comp.central(), x.p_BP_B, x.R_BP, s.platform.home).length_m;
+  };
+  double work = 0, travel = 0;
+  for (std::size_t k = 0; k + 1 < n; ++k) {
+    work += 0.5 * (power(k) + power(k + 1)) * (s.trace.t_s[k + 1] - s.trace.t_s[k]);
+    travel += std::max(0.0, length(k) - length(k + 1));
+    // Both payload cases see the same friction torque.
+    EXPECT_NEAR((d1.tau_min_Nm[k] - d0.tau_min_Nm[k] - (d1.tau_max_Nm[k] - d0.tau_max_Nm[k])).cwiseAbs().maxCoeff(), 0.0, 1e-15);
+  }
+  ASSERT_GT(travel, 1e-3);
+  EXPECT_NEAR(work, f_r * travel, 2e-5 * f_r * travel) << "work " << work << " F_R travel " << f_r * travel;
+}
+
 }  // namespace
 }  // namespace counterpoise

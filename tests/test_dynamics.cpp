@@ -337,6 +337,65 @@ TEST(Dynamics, APayloadsOwnInertiaAddsExactlyItsRotationalPower) {
   EXPECT_TRUE(mentions(dm_without, "payload camera: a point mass"));
 }
 
+// A gas spring's friction band along a motion, by virtual power: while the spring is compressed
+// the motors' extra power is F_R times the rate at which its length falls, taken here from central
+// differences of the spring's length along the motion (independent of the velocity formula used);
+// while it extends there is nothing extra. A central extension spring has no band.
+TEST(Dynamics, AGasSpringsFrictionBandCostsFRTimesTheCompressingSpeedAndNothingExtending) {
+  const DesignSpec spec = seedSpec();
+  const Platform p = buildPlatform(spec);
+  Strategy s;
+  std::string err;
+  ASSERT_TRUE(parseStrategy("central", s, err));
+  const CompensationModel comp(p, spec, s);
+  CompensationParams cp = comp.neutral();
+  cp.central->preload_N = 2.0;
+  cp.central->stiffness_N_per_m = 20.0;
+  cp.central->anchor_depth_m = 0.15;
+  cp.central->attachment_x_m = 0.004;
+  cp.central->attachment_z_m = -0.01;
+  const DynamicsModel dm = buildDynamicsModel(p, spec);
+  const double f_r = 0.4;  // N
+  auto length = [&](double t) {
+    const Vec6 q = smooth(t).q;
+    const Pose x = poseFromOffset(p, q.head<3>(), q.tail<3>());
+    return centralState<double>(*cp.central, *comp.central(), x.p_BP_B, x.R_BP, p.home).length_m;
+  };
+  int compressing = 0, extending = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const double t = 0.0013 + 2 * M_PI * k / n;  // one period of smooth(): its rates are whole numbers
+    const MotionState ms = smooth(t);
+    DynamicsData d;
+    ASSERT_TRUE(inverseDynamics(dm, &comp, &cp, 0, ms, d).ok());
+    const Vec6 f = centralFrictionTorques(comp, cp, d.ik, d.pose, ms.qd.head<3>(), d.omega_P_B, f_r);
+    const double h = 1e-5;
+    // Central differences: truncation O(h^2), about 1e-10 relative here, and rounding eps l / h,
+    // about 3e-12 m/s, which dominates near a turning point.
+    const double l_rate = (length(t + h) - length(t - h)) / (2 * h);
+    if (l_rate < -1e-6) {
+      ++compressing;
+      EXPECT_NEAR(f.dot(d.omega_rad_s), f_r * -l_rate, f_r * (1e-8 * std::abs(l_rate) + 1e-11)) << "t " << t;
+    } else if (l_rate > 1e-6) {
+      ++extending;
+      EXPECT_EQ(f, Vec6::Zero()) << "t " << t;
+    }
+  }
+  EXPECT_GT(compressing, n / 5);
+  EXPECT_GT(extending, n / 5);
+  // A central extension spring, or no friction: nothing.
+  DesignSpec ext = spec;
+  ext.compensation->central->kind = CentralKind::ExtensionSpring;
+  const CompensationModel comp_ext(p, ext, s);
+  for (double t : {0.1, 0.5, 1.1, 2.3}) {
+    const MotionState ms = smooth(t);
+    DynamicsData d;
+    ASSERT_TRUE(inverseDynamics(dm, &comp, &cp, 0, ms, d).ok());
+    EXPECT_EQ(centralFrictionTorques(comp_ext, cp, d.ik, d.pose, ms.qd.head<3>(), d.omega_P_B, f_r), Vec6::Zero());
+    EXPECT_EQ(centralFrictionTorques(comp, cp, d.ik, d.pose, ms.qd.head<3>(), d.omega_P_B, 0.0), Vec6::Zero());
+  }
+}
+
 DutyCycleSpec sinusoidCycle() {
   DutyCycleSpec d;
   d.name = "wave";

@@ -115,5 +115,59 @@ TEST(DynamicsCli, ANamedDutyCycleRunsAndAnUnknownNameExitsTwoWithTheNames) {
   EXPECT_EQ(run({"dynamics", design, "--duty-cycle", "wave", "--trajectory", "x.csv"}).code, 2);
 }
 
+// A compensated design's gas spring with the design's friction band: the motion's torques differ
+// from the frictionless ones only in the static part (gravity plus compensation), by a push that
+// is there while the spring is compressed and absent while it extends; the output says so.
+TEST(DynamicsCli, TheDesignsFrictionBandRaisesTheStaticTorqueWhileTheGasSpringIsCompressed) {
+  const std::string installed = tmp("friction_installed.json");
+  const test::CliRun o = run({"optimise", kSeed, "--strategy", "central", "--samples", "2000", "--search", "none", "--parts", "ideal",
+                              "--out", installed, "--quiet"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  nlohmann::json d;
+  std::ifstream(installed) >> d;
+  d["compensation"]["tolerances"] = {{"central_spring_friction_N", 0.4}};
+  const std::string with = tmp("friction_with.json");
+  std::ofstream(with) << d.dump(2);
+  auto csv = [&](const std::string& design, const std::string& dir, nlohmann::json& j) {
+    std::filesystem::remove_all(dir);
+    const test::CliRun r = run({"dynamics", design, "--json", "--rate", "400", "--out", dir});
+    EXPECT_EQ(r.code, 0) << r.err;
+    j = nlohmann::json::parse(r.out);
+    std::vector<std::vector<double>> rows;
+    std::ifstream in(dir + "/dynamics.csv");
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+      std::vector<double> v;
+      std::stringstream ss(line);
+      std::string cell;
+      while (std::getline(ss, cell, ',')) v.push_back(std::stod(cell));
+      rows.push_back(v);
+    }
+    return rows;
+  };
+  nlohmann::json j0, j1;
+  const auto a = csv(installed, tmp("friction_out0"), j0), b = csv(with, tmp("friction_out1"), j1);
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_GT(a.size(), 100u);
+  int raised = 0, same = 0;
+  for (std::size_t k = 0; k < a.size(); ++k) {
+    double diff = 0;
+    for (int i = 0; i < 6; ++i) {
+      const std::size_t st = static_cast<std::size_t>(19 + i), in = static_cast<std::size_t>(25 + i), tq = static_cast<std::size_t>(31 + i);
+      EXPECT_EQ(a[k][in], b[k][in]);  // the inertial part does not see the friction
+      EXPECT_NEAR(b[k][tq] - a[k][tq], b[k][st] - a[k][st], 1e-11);
+      diff = std::max(diff, std::abs(b[k][st] - a[k][st]));
+    }
+    (diff > 1e-9 ? raised : same) += 1;
+  }
+  EXPECT_GT(raised, 10);  // the default cycle moves the platform both ways
+  EXPECT_GT(same, 10);
+  bool noted = false;
+  for (const auto& n : j1["notes"]) noted = noted || n.get<std::string>().find("F + 0.4 N while compressed") != std::string::npos;
+  EXPECT_TRUE(noted) << j1["notes"].dump();
+  for (const auto& n : j0["notes"]) EXPECT_EQ(n.get<std::string>().find("while compressed"), std::string::npos);
+}
+
 }  // namespace
 }  // namespace counterpoise

@@ -96,6 +96,15 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
   }
   const std::string what = o.trajectory ? *o.trajectory : dutyCycleLabel(motion->name());
   notes.push_back("motor rotor inertia is not included (the design names no motor); add it as crank inertia about the axis if known");
+  // A central gas spring's friction band, from the design (the direction of travel is known here).
+  const double friction_N = comp && comp->central() && comp->central()->kind == CentralKind::GasSpring && spec.compensation &&
+                                    spec.compensation->tolerances.central_friction_N
+                                ? *spec.compensation->tolerances.central_friction_N
+                                : 0.0;
+  if (friction_N > 0)
+    notes.push_back(fmt::format("the central gas spring pushes F + {:.6g} N while compressed (compensation.tolerances.central_spring_friction_N) "
+                                "and F while it extends",
+                                friction_N));
 
   int load_lo = 0, load_hi = static_cast<int>(platform.loads.size());
   if (o.payload) {
@@ -118,7 +127,13 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
     for (long long k = 0; k < n; ++k) {
       const double t = std::min(T, static_cast<double>(k) / o.rate_Hz);
       Step st{t, {}};
-      const DynamicsStatus status = inverseDynamics(dm, comp.get(), comp ? &params : nullptr, load, motion->at(t), st.d);
+      const MotionState ms = motion->at(t);
+      const DynamicsStatus status = inverseDynamics(dm, comp.get(), comp ? &params : nullptr, load, ms, st.d);
+      if (status.ok() && comp && friction_N > 0) {
+        const Vec6 f = centralFrictionTorques(*comp, params, st.d.ik, st.d.pose, ms.qd.head<3>(), st.d.omega_P_B, friction_N);
+        st.d.static_Nm += f;
+        st.d.torque_Nm += f;
+      }
       if (!status.ok()) {
         const std::string why = status.singular ? "the pose is within the singularity margin" : status.ik.message(platform);
         if (o.json) {

@@ -132,7 +132,8 @@ DynamicsModel buildDynamicsModel(const Platform& platform, const DesignSpec& spe
   }
   if (platform.rod_mass_kg > 0) d.notes.push_back("rods are uniform slender bodies (m L^2 / 12 about their centre of mass, no spin about their axis)");
   d.notes.push_back("springs are massless; a central spring's moving tube is not modelled");
-  d.notes.push_back("no friction in joints, gearboxes or springs");
+  d.notes.push_back("no friction in joints or gearboxes; springs are frictionless but for a central gas spring's friction band where a part or "
+                    "the design gives one");
   return d;
 }
 
@@ -199,6 +200,24 @@ DynamicsStatus inverseDynamics(const DynamicsModel& dm, const CompensationModel*
   data.inertial_Nm = wrenchToTorque(data.ik) * W + crank_side;
   data.torque_Nm = data.static_Nm + data.inertial_Nm;
   return st;
+}
+
+Vec6 centralFrictionTorques(const CompensationModel& comp, const CompensationParams& params, const PoseData& ik, const Pose& pose,
+                            const Vec3& v_B, const Vec3& omega_B, double friction_N) {
+  const CentralSpringSpec* cs = comp.central();
+  if (!(friction_N > 0) || !cs || cs->kind != CentralKind::GasSpring || !params.central) return Vec6::Zero();
+  const CentralParams& c = *params.central;
+  // The spring from its anchor to its attachment (centralState's d), and the attachment's velocity.
+  const Vec3 arm = pose.R_BP * Vec3(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m);
+  Vec3 d = pose.p_BP_B + arm - comp.platform().home.p_BP_B;
+  d(2) += c.anchor_depth_m;
+  const double l = d.norm();
+  const double l_rate = d.dot(v_B + omega_B.cross(arm)) / l;
+  if (!(l_rate < 0)) return Vec6::Zero();
+  Vec6 W;
+  W.head<3>() = d * (friction_N / l);
+  W.tail<3>() = arm.cross(W.head<3>());
+  return wrenchToTorque(ik) * W;
 }
 
 }  // namespace counterpoise

@@ -261,8 +261,12 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
     run.motor = chooseMotor(cmp.motors, catalogue, run.holding_sized_Nm, run.rms_per_motor_Nm.maxCoeff(), run.dynamic_torque_Nm);
     // Along the cycle: the design that is bought, the buildable one when there is one.
     const bool built = run.buildable.evaluated;
+    double friction_N = 0;  // the bought gas spring's friction band
+    if (built)
+      for (const ChosenPart& part : run.buildable.parts)
+        if (part.element == ElementKind::Central) friction_N = part.friction_N;
     const DutyCycleDemand dd = demandOnCycle(cycle, m, &model, built ? &run.buildable.result.params : &p,
-                                             built ? run.buildable.result.added_inertia_kgm2 : run.result.added_inertia_kgm2);
+                                             built ? run.buildable.result.added_inertia_kgm2 : run.result.added_inertia_kgm2, friction_N);
     run.duty = chooseMotorOnCycle(cmp.motors, catalogue, cycle, dd, run.holding_sized_Nm);
     run.cycle = cycleSeries(cycle, dd);
   }
@@ -341,7 +345,8 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   if (cmp.sized && std::any_of(buildable.begin(), buildable.end(), [](const BuildableChoice& b) { return b.evaluated; }))
     cmp.cycle_notes.push_back("with catalogue parts the motors are sized on the highest of the ideal, the buildable and the buildable at its parts' "
                               "tolerance corners (and a gas spring's friction band) worst holding torque; the torques along the cycle are the "
-                              "buildable design's (its parts at their nominal figures, a gas spring's push as it extends)");
+                              "buildable design's (its parts at their nominal figures; a gas spring pushes F + F_R, its friction band, while compressed and F while "
+                              "it extends)");
   for (std::size_t k = 0; k < strategies.size(); ++k) {
     StrategyRun run;
     run.result = results[k];

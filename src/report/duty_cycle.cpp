@@ -54,6 +54,7 @@ DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec,
       tr.states.push_back(s);
       tr.omega_rad_s.push_back(d.omega_rad_s);
       tr.alpha_rad_s2.push_back(d.alpha_rad_s2);
+      tr.platform_omega_B_rad_s.push_back(d.omega_P_B);
     }
     tr.duration_s += T;
   }
@@ -62,7 +63,7 @@ DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec,
 }
 
 DutyCycleDemand demandOnCycle(const DutyCycleTrace& tr, const Platform& platform, const CompensationModel* comp,
-                              const CompensationParams* params, const Vec6& added) {
+                              const CompensationParams* params, const Vec6& added, double central_friction_N) {
   DutyCycleDemand dd;
   if (!tr.ok) return dd;
   const std::size_t n = tr.states.size();
@@ -86,6 +87,7 @@ DutyCycleDemand demandOnCycle(const DutyCycleTrace& tr, const Platform& platform
       const Pose pose = poseFromOffset(platform, s.q.head<3>(), s.q.tail<3>());
       inverseKinematicsUnchecked(platform, pose, ik);
       comp_static = comp->torques(ik, pose, *params);
+      comp_static += centralFrictionTorques(*comp, *params, ik, pose, s.qd.head<3>(), tr.platform_omega_B_rad_s[k], central_friction_N);
     }
     extra += comp_static;
     const Vec6& a = tr.alpha_rad_s2[k];

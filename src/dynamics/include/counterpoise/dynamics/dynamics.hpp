@@ -93,4 +93,12 @@ bool crankMotion(const Platform& platform, const MotionState& s, DynamicsData& d
 DynamicsStatus inverseDynamics(const DynamicsModel& model, const CompensationModel* compensation, const CompensationParams* params,
                                int load, const MotionState& s, DynamicsData& data);
 
+// A central gas spring's friction band along a motion (docs/dynamics.md): while the spring is
+// compressed (its length falling) its push is F + F_R, the band's top; while it extends, F, the
+// force law itself. The motor torques of that extra push, F_R along the spring, when the length
+// falls at `pose` moving at v_B (m/s) and omega_B (rad/s, base frame); zero otherwise, and for a
+// central extension spring or none. `ik` is the pose's inverse kinematics.
+Vec6 centralFrictionTorques(const CompensationModel& compensation, const CompensationParams& params, const PoseData& ik, const Pose& pose,
+                            const Vec3& v_B, const Vec3& omega_B, double friction_N);
+
 }  // namespace counterpoise

@@ -25,6 +25,7 @@ struct DutyCycleTrace {
   std::vector<double> t_s;                 // per step, from the start of the first segment
   std::vector<MotionState> states;
   std::vector<Vec6> omega_rad_s, alpha_rad_s2;
+  std::vector<Vec3> platform_omega_B_rad_s;  // per step: the platform's angular velocity in B
   std::vector<std::vector<Vec6>> base_Nm;  // [load][step]: gravity + inertia, no compensation
   std::vector<std::string> notes;          // what the dynamics assume or leave out
   std::size_t segments() const { return segment_start.size(); }
@@ -46,8 +47,10 @@ struct DutyCycleDemand {
   double peak_Nm = 0, peak_speed_rad_s = 0;  // at the crank, no rotor inertia
 };
 
+// `central_friction_N`: a central gas spring's friction band, its push F + F_R while it is
+// compressed (centralFrictionTorques); 0 for none.
 DutyCycleDemand demandOnCycle(const DutyCycleTrace& trace, const Platform& platform, const CompensationModel* comp,
-                              const CompensationParams* params, const Vec6& added_inertia_kgm2);
+                              const CompensationParams* params, const Vec6& added_inertia_kgm2, double central_friction_N = 0);
 
 // The torque an envelope allows at `speed` (piecewise linear; 0 beyond its last point). An empty
 // envelope is the straight line from stall torque at 0 to zero at the no-load speed.
