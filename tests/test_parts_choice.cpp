@@ -224,5 +224,35 @@ TEST(PartsChoice, APartWithNoStatedToleranceIsSaidToBeAtItsNominalRate) {
   EXPECT_EQ(b0.tolerance_note, "");
 }
 
+// With no modellable gas spring near the ideal push, the note names the catalogue's springs that
+// come near it but state no progression, nearest F1 first: the ones worth asking the maker about.
+// Not those whose stroke is shorter than the travel, nor those far from the push.
+TEST(PartsChoice, GasSpringsNearThePushWithoutAProgressionAreNamed) {
+  const PartsFixture f;
+  const Strategy s = PartsFixture::strategy("central");
+  OptimiseOptions o;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
+  auto unmodelled = [](const std::string& id, double stroke_m, double f1_N) {
+    GasSpringPart p = test::gasPart(id, 0.25, stroke_m, f1_N, 1.1);
+    p.progression.reset();
+    return p;
+  };
+  PartCatalogues cat;
+  cat.gas = {test::gasPart("far-modelled", 0.25, 0.10, 40.0, 1.2), unmodelled("near-b", 0.10, 2.3), unmodelled("near-a", 0.10, 2.0),
+             unmodelled("near-short", 0.005, 2.0), unmodelled("far-unmodelled", 0.10, 30.0)};
+  const BuildableChoice b = chooseBuildable(ctx, ideal, cat);
+  EXPECT_FALSE(b.evaluated);
+  const std::string& n = b.note;
+  const std::size_t a_at = n.find("near-a (F1 2 N, stroke 100 mm)"), b_at = n.find("near-b (F1 2.3 N, stroke 100 mm)");
+  EXPECT_NE(a_at, std::string::npos) << n;
+  EXPECT_NE(b_at, std::string::npos) << n;
+  EXPECT_LT(a_at, b_at) << n;  // nearer first (the ideal pushes about 2 N fully extended)
+  EXPECT_EQ(n.find("near-short"), std::string::npos) << n;
+  EXPECT_EQ(n.find("far-unmodelled"), std::string::npos) << n;
+  EXPECT_NE(n.find("4 more list no progression"), std::string::npos) << n;
+}
+
 }  // namespace
 }  // namespace counterpoise

@@ -409,8 +409,26 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
       c.note += modelled > 0 ? fmt::format("; the {} gas spring{} with a stated progression give{} F1 {:.4g} to {:.4g} N", modelled, modelled == 1 ? "" : "s",
                                            modelled == 1 ? "s" : "", f1_min, f1_max)
                              : std::string("; no gas spring in the catalogue states its progression");
-      if (modelled < static_cast<int>(cats.gas.size()))
+      if (modelled < static_cast<int>(cats.gas.size())) {
         c.note += fmt::format(" ({} more list no progression, so their force cannot be modelled)", cats.gas.size() - static_cast<std::size_t>(modelled));
+        // Those that would be worth asking the maker about: F1 (the push fully extended, the low
+        // end of any progression) near the ideal's push there, and a stroke that covers the travel.
+        std::vector<std::pair<double, const GasSpringPart*>> near;
+        const double travel = l_max - l_min, scale = std::max({std::abs(f_lo), std::abs(f_hi), 1e-12});
+        for (const GasSpringPart& p : cats.gas) {
+          if (p.progression || p.filledToOrder() || p.stroke_m < travel) continue;
+          const double e = std::abs(p.force_F1_N - f_lo) / scale;
+          if (e <= kGasSpringMatch) near.push_back({e, &p});
+        }
+        std::sort(near.begin(), near.end(), [](const auto& a, const auto& b) { return a.first < b.first || (a.first == b.first && a.second->id < b.second->id); });
+        if (!near.empty()) {
+          c.note += "; near the push but with no stated progression (F2/F1), which the catalogue entry needs before it can be tried: ";
+          const double L = ctx.spec().units.length_m;
+          for (std::size_t k = 0; k < near.size() && k < 3; ++k)
+            c.note += fmt::format("{}{} (F1 {:.4g} N, stroke {:.4g} {})", k ? ", " : "", near[k].second->id, near[k].second->force_F1_N,
+                                  near[k].second->stroke_m / L, ctx.spec().units.length_name);
+        }
+      }
       return c;
     }
   }
