@@ -37,18 +37,33 @@ void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const Par
   ASSERT_TRUE(b.evaluated) << b.note;
   ASSERT_EQ(b.parts.size(), 1u);
   EXPECT_EQ(b.candidates, static_cast<int>(count));
-  double best = 1e300;
-  std::string best_id;
+  // The documented rule (docs/report.md section 4.4, step 4): the lowest worst case, where worst
+  // cases within 1e-4 of it are equal and of those the part that states its tolerance wins.
+  struct Run {
+    double worst;
+    std::string id;
+    bool stated;
+  };
+  std::vector<Run> runs;
   for (std::size_t k = 0; k < count; ++k) {
     std::string id;
     const DesignSpec pinned = pin(f.spec, k, id);
     OptimiseContext own(f.platform, pinned, f.samples, f.sampling, o);
     const OptimiseResult r = optimiseStrategy(own, s);
-    if (r.summary.IsSolutionUsable() && r.peak_worst_case_Nm < best) {
-      best = r.peak_worst_case_Nm;
-      best_id = id;
-    }
+    bool stated = false;
+    for (const auto& p : small.torsion) stated = stated || (p.id == id && p.rate_tolerance_percent > 0);
+    for (const auto& p : small.extension) stated = stated || (p.id == id && p.rate_tolerance_percent > 0);
+    for (const auto& p : small.gas) stated = stated || (p.id == id && p.force_tolerance_percent.value_or(0) > 0);
+    if (r.summary.IsSolutionUsable()) runs.push_back({r.peak_worst_case_Nm, id, stated});
   }
+  ASSERT_FALSE(runs.empty());
+  double lowest = 1e300;
+  for (const Run& r : runs) lowest = std::min(lowest, r.worst);
+  const Run* pick = nullptr;
+  for (const Run& r : runs)
+    if (r.worst <= lowest * (1 + 1e-4) && (!pick || r.stated > pick->stated || (r.stated == pick->stated && r.worst < pick->worst))) pick = &r;
+  const double best = pick->worst;
+  const std::string best_id = pick->id;
   EXPECT_EQ(b.parts[0].id, best_id);
   EXPECT_NEAR(b.result.peak_worst_case_Nm, best, 1e-9 * best);  // agrees to 3e-12 on the seed
   // The buildable design is no better than the ideal one (its parts are a restriction), to the
@@ -252,6 +267,28 @@ TEST(PartsChoice, GasSpringsNearThePushWithoutAProgressionAreNamed) {
   EXPECT_EQ(n.find("near-short"), std::string::npos) << n;
   EXPECT_EQ(n.find("far-unmodelled"), std::string::npos) << n;
   EXPECT_NE(n.find("4 more list no progression"), std::string::npos) << n;
+}
+
+// Two parts alike but for a stated rate tolerance tie on their worst case: the one that states it
+// wins, in either catalogue order (its corners can then be evaluated and the motor sized on them).
+TEST(PartsChoice, OfTwoEqualPartsTheOneThatStatesItsToleranceWins) {
+  const PartsFixture f;
+  const Strategy s = PartsFixture::strategy("torsion");
+  OptimiseOptions o;
+  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
+  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  ASSERT_TRUE(ideal.summary.IsSolutionUsable());
+  TorsionPart plain = torsionPart("plain", 0.010, 300), tol = torsionPart("tol", 0.010, 300);
+  tol.rate_tolerance_percent = 10;
+  for (bool tol_first : {false, true}) {
+    PartCatalogues cat;
+    cat.torsion = tol_first ? std::vector<TorsionPart>{tol, plain} : std::vector<TorsionPart>{plain, tol};
+    const BuildableChoice b = chooseBuildable(ctx, ideal, cat);
+    ASSERT_TRUE(b.evaluated) << b.note;
+    ASSERT_EQ(b.parts.size(), 1u);
+    EXPECT_EQ(b.parts[0].id, "tol") << "tol first: " << tol_first;
+    EXPECT_EQ(b.corners.size(), 2u);
+  }
 }
 
 }  // namespace

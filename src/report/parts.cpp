@@ -482,10 +482,18 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
   });
 
   // The best few in full (peak search, limits everywhere); the best usable worst case wins.
-  double best = std::numeric_limits<double>::infinity();
+  // Worst cases within kTie of the lowest are equal (the peak search's rounds and the solver's
+  // tolerances move them by about 1e-5): of those, the candidate whose parts state more
+  // tolerances wins, since its tolerance corners can be evaluated and the motor sized on them;
+  // then the lower worst case, then the better re-solve.
+  constexpr double kTie = 1e-4;
+  auto stated = [](const std::vector<ChosenPart>& parts) {
+    int n = 0;
+    for (const ChosenPart& q : parts) n += q.tolerance_percent > 0;
+    return n;
+  };
   std::string last_failure;
-  const DesignSpec* winner_spec = nullptr;
-  OptimiseResult winner_pinned;  // in the pinned design's parametrisation
+  std::vector<std::pair<int, OptimiseResult>> usable;  // (candidate, result), in ranking order
   for (std::size_t k = 0; k < ok.size() && static_cast<int>(k) < std::max(1, options.full_runs); ++k) {
     throwIfInterrupted();
     Candidate& cd = cands[static_cast<std::size_t>(ok[k])];
@@ -495,16 +503,34 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
       last_failure = cd.label() + ": " + toString(r.summary.termination) + (r.summary.message.empty() ? "" : " (" + r.summary.message + ")");
       continue;
     }
-    if (r.peak_worst_case_Nm < best) {
-      best = r.peak_worst_case_Nm;
-      // The central spring's force given at home, as the design's own section reads it.
-      winner_spec = cd.spec.get();
-      winner_pinned = r;
-      if (gas && r.params.central) r.params.central = centralAtHomeReference(*r.params.central, *cd.spec->compensation->central, ctx.platform().home);
-      c.result = std::move(r);
-      c.parts = cd.parts;
-      c.evaluated = true;
+    usable.push_back({ok[k], std::move(r)});
+  }
+  const DesignSpec* winner_spec = nullptr;
+  OptimiseResult winner_pinned;  // in the pinned design's parametrisation
+  if (!usable.empty()) {
+    double lowest = std::numeric_limits<double>::infinity();
+    for (const auto& u : usable) lowest = std::min(lowest, u.second.peak_worst_case_Nm);
+    std::size_t w = usable.size();
+    for (std::size_t k = 0; k < usable.size(); ++k) {
+      const double wc = usable[k].second.peak_worst_case_Nm;
+      if (wc > lowest + kTie * lowest) continue;
+      const int st = stated(cands[static_cast<std::size_t>(usable[k].first)].parts);
+      if (w == usable.size()) {
+        w = k;
+        continue;
+      }
+      const int sw = stated(cands[static_cast<std::size_t>(usable[w].first)].parts);
+      if (st > sw || (st == sw && wc < usable[w].second.peak_worst_case_Nm)) w = k;
     }
+    Candidate& cd = cands[static_cast<std::size_t>(usable[w].first)];
+    OptimiseResult r = std::move(usable[w].second);
+    winner_spec = cd.spec.get();
+    winner_pinned = r;
+    // The central spring's force given at home, as the design's own section reads it.
+    if (gas && r.params.central) r.params.central = centralAtHomeReference(*r.params.central, *cd.spec->compensation->central, ctx.platform().home);
+    c.result = std::move(r);
+    c.parts = cd.parts;
+    c.evaluated = true;
   }
   if (!c.evaluated) {
     c.note = "the full optimisation with the best-ranked parts failed: " + last_failure;
