@@ -71,16 +71,22 @@ void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const Par
   EXPECT_GE(b.result.peak_worst_case_Nm, ideal.peak_worst_case_Nm * (1 - 1e-4));
 }
 
+// A strategy's ideal optimum on the fixture, with the context the buildable choice then uses.
+struct SeedIdeal {
+  OptimiseOptions options;
+  OptimiseContext ctx;
+  OptimiseResult ideal;
+  SeedIdeal(const PartsFixture& f, const std::string& strategy)
+      : ctx(f.platform, f.spec, f.samples, f.sampling, options), ideal(optimiseStrategy(ctx, PartsFixture::strategy(strategy))) {}
+};
+
 // The seed's torsion optimum, then the buildable choice from a one-part catalogue.
 BuildableChoice torsionChoiceFromOne(const PartsFixture& f, const TorsionPart& part) {
-  const Strategy s = PartsFixture::strategy("torsion");
-  OptimiseOptions o;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  const OptimiseResult ideal = optimiseStrategy(ctx, s);
-  EXPECT_TRUE(ideal.summary.IsSolutionUsable());
+  SeedIdeal run(f, "torsion");
+  EXPECT_TRUE(run.ideal.summary.IsSolutionUsable());
   PartCatalogues one;
   one.torsion = {part};
-  return chooseBuildable(ctx, ideal, one);
+  return chooseBuildable(run.ctx, run.ideal, one);
 }
 
 TEST(PartsChoice, TorsionChoiceIsTheBruteForceBestOverASmallCatalogue) {
@@ -244,10 +250,9 @@ TEST(PartsChoice, APartWithNoStatedToleranceIsSaidToBeAtItsNominalRate) {
 // Not those whose stroke is shorter than the travel, nor those far from the push.
 TEST(PartsChoice, GasSpringsNearThePushWithoutAProgressionAreNamed) {
   const PartsFixture f;
-  const Strategy s = PartsFixture::strategy("central");
-  OptimiseOptions o;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  SeedIdeal run(f, "central");
+  OptimiseContext& ctx = run.ctx;
+  const OptimiseResult& ideal = run.ideal;
   ASSERT_TRUE(ideal.summary.IsSolutionUsable());
   auto unmodelled = [](const std::string& id, double stroke_m, double f1_N) {
     GasSpringPart p = test::gasPart(id, 0.25, stroke_m, f1_N, 1.1);
@@ -273,10 +278,9 @@ TEST(PartsChoice, GasSpringsNearThePushWithoutAProgressionAreNamed) {
 // wins, in either catalogue order (its corners can then be evaluated and the motor sized on them).
 TEST(PartsChoice, OfTwoEqualPartsTheOneThatStatesItsToleranceWins) {
   const PartsFixture f;
-  const Strategy s = PartsFixture::strategy("torsion");
-  OptimiseOptions o;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  const OptimiseResult ideal = optimiseStrategy(ctx, s);
+  SeedIdeal run(f, "torsion");
+  OptimiseContext& ctx = run.ctx;
+  const OptimiseResult& ideal = run.ideal;
   ASSERT_TRUE(ideal.summary.IsSolutionUsable());
   TorsionPart plain = torsionPart("plain", 0.010, 300), tol = torsionPart("tol", 0.010, 300);
   tol.rate_tolerance_percent = 10;
