@@ -240,17 +240,28 @@ void Cursor::requireObject() const {
   if (!v_->is_object()) fail("expected an object, got " + describe(*v_));
 }
 
+namespace {
+// An unknown key as a message shows it: a long one cut to its first 60 bytes (at a UTF-8
+// character boundary) and its length, so that one bad key cannot flood the terminal.
+std::string shownKey(const std::string& key) {
+  if (key.size() <= 80) return key;
+  std::size_t n = 60;
+  while (n > 0 && (static_cast<unsigned char>(key[n]) & 0xC0) == 0x80) --n;
+  return key.substr(0, n) + "... (" + std::to_string(key.size()) + " bytes)";
+}
+}  // namespace
+
 void Cursor::allowOnlyKeys(const std::vector<std::string>& allowed) const {
   requireObject();
   for (auto it = v_->begin(); it != v_->end(); ++it) {
     if (std::find(allowed.begin(), allowed.end(), it.key()) != allowed.end()) continue;
-    std::string msg = "unknown key \"" + it.key() + "\"";
+    std::string msg = "unknown key \"" + shownKey(it.key()) + "\"";
     const std::string hint = closestMatch(it.key(), allowed);
     if (!hint.empty()) msg += "; did you mean \"" + hint + "\"?";
     msg += " (allowed here:";
     for (const auto& a : allowed) msg += " " + a;
     msg += ")";
-    throw InputError(*file_, pointerChild(path_, it.key()), msg);
+    throw InputError(*file_, pointerChild(path_, shownKey(it.key())), msg);
   }
 }
 
