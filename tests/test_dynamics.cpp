@@ -6,6 +6,7 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "counterpoise/design/errors.hpp"
@@ -335,6 +336,46 @@ TEST(Dynamics, APayloadsOwnInertiaAddsExactlyItsRotationalPower) {
   };
   EXPECT_FALSE(mentions(dm_with, "point mass"));
   EXPECT_TRUE(mentions(dm_without, "payload camera: a point mass"));
+}
+
+// The pulley's hanging mass along a motion, by power: the motors' extra power is the rate of
+// change of the mass's energy, m |g| l + m l'^2 / 2 (it rises as the cable's run l to the pulley
+// grows), that is m (|g| + l'') l', with l(t) from the geometry and its rates from fourth-order
+// central differences in time: nothing here uses the dynamics' formula.
+TEST(Dynamics, APulleysHangingMassAddsExactlyTheRateOfChangeOfItsEnergy) {
+  const DesignSpec spec = seedSpec();
+  ASSERT_TRUE(spec.compensation && spec.compensation->pulley);
+  const Platform p = buildPlatform(spec);
+  const DynamicsModel dm = buildDynamicsModel(p, spec);
+  Strategy s;
+  s.pulley = true;
+  const CompensationModel model(p, spec, s);
+  const double m_kg = 0.15, height_m = 0.25, g = p.g_B.norm();
+  const Vec3 att(0.003, 0.002, 0.01);
+  CompensationParams params;
+  params.central = CentralParams{m_kg * g, 0.0, -height_m, att.x(), att.y(), att.z()};
+  const Vec3 pulley = p.home.p_BP_B + height_m * Vec3::UnitZ();
+  auto l_at = [&](double t) {
+    const Vec6 q = smooth(t, 3.0).q;
+    const Pose x = poseFromOffset(p, q.head<3>(), q.tail<3>());
+    return (x.p_BP_B + x.R_BP * att - pulley).norm();
+  };
+  const double h = 1e-3;
+  double largest = 0;
+  for (double t : {0.013, 0.21, 0.37, 0.52}) {
+    DynamicsData a, b;
+    ASSERT_TRUE(inverseDynamics(dm, &model, &params, 0, smooth(t, 3.0), a).ok());
+    ASSERT_TRUE(inverseDynamics(dm, nullptr, nullptr, 0, smooth(t, 3.0), b).ok());
+    const double l1 = (l_at(t - 2 * h) - 8 * l_at(t - h) + 8 * l_at(t + h) - l_at(t + 2 * h)) / (12 * h);
+    const double l2 = (-l_at(t - 2 * h) + 16 * l_at(t - h) - 30 * l_at(t) + 16 * l_at(t + h) - l_at(t + 2 * h)) / (12 * h * h);
+    const double expected = m_kg * (g + l2) * l1;
+    const double power = (a.torque_Nm - b.torque_Nm).dot(a.omega_rad_s);
+    ASSERT_GT(std::abs(m_kg * l2 * l1), 1e-3 * std::abs(expected)) << "the inertial part must matter here";
+    // Truncation (w h)^4 / 30 of these stencils, about 1e-9 relative for this motion.
+    EXPECT_NEAR(power, expected, 2e-8 * std::abs(expected)) << "t " << t;
+    largest = std::max(largest, std::abs(m_kg * l2 * l1) / std::abs(expected));
+  }
+  std::printf("inertial share of the hanging mass's power: up to %.3g\n", largest);
 }
 
 // A gas spring's friction band along a motion, by virtual power: while the spring is compressed

@@ -26,7 +26,7 @@ std::string writeTemp(const std::string& name, const std::string& content) {
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 
 TEST(OptimiseCli, EmittedDesignReproducesTheWorstCaseAtTheWorstPose) {
-  for (const char* strategy : {"torsion", "counterweight+central", "extension"}) {
+  for (const char* strategy : {"torsion", "counterweight+central", "extension", "counterweight+pulley"}) {
     const std::string out = ::testing::TempDir() + "/cp_opt_" + std::string(strategy) + ".json";
     const CliRun r = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", strategy, "--samples", "2000",
                           "--parts", "ideal", "--out", out, "--json", "--quiet"});
@@ -94,6 +94,9 @@ TEST(OptimiseCli, BadCompensationSectionsExitTwo) {
       {"/compensation/extension_spring/max_extension", 0, "extension", "positive"},
       {"/compensation/torsion_spring/stifness_Nm_per_rad", 1, "torsion", "did you mean"},
       {"/compensation/torsion_spring/max_deflection", -5, "torsion", "positive"},
+      {"/compensation/pulley/height", json::array({0, 400}), "pulley", "above 0"},
+      {"/compensation/pulley/max_length", 30, "pulley", "max_length > min_length"},
+      {"/compensation/pulley/mass_kg", json::array({-0.1, 0.3}), "pulley", ">= 0"},
   };
   for (const Bad& c : cases) {
     json j = seedJson();
@@ -109,6 +112,14 @@ TEST(OptimiseCli, BadCompensationSectionsExitTwo) {
   EXPECT_NE(r.err.find("at /compensation/torsion_spring"), std::string::npos) << r.err;
   EXPECT_EQ(run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "torsion+torsion", "--quiet"}).code, 2);
   EXPECT_EQ(run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "magnets", "--quiet"}).code, 2);
+  const CliRun both = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "central+pulley", "--quiet"});
+  EXPECT_EQ(both.code, 2);
+  EXPECT_NE(both.err.find("choose one of them"), std::string::npos) << both.err;
+  json np = seedJson();
+  np["compensation"].erase("pulley");
+  const CliRun nop = run({"optimise", writeTemp("nopulley.json", np.dump()), "--strategy", "pulley", "--quiet"});
+  EXPECT_EQ(nop.code, 2);
+  EXPECT_NE(nop.err.find("at /compensation/pulley"), std::string::npos) << nop.err;
   EXPECT_EQ(run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "torsion", "--search", "some", "--quiet"}).code, 2);
 }
 
@@ -155,6 +166,38 @@ TEST(OptimiseCli, LimitsNameTheAnchorDepthInTheDesignsUnits) {
   const CliRun t = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "central", "--quiet"});
   ASSERT_EQ(t.code, 0) << t.err;
   EXPECT_NE(t.out.find("central spring anchor depth: at its upper bound 200 mm; relaxed to 220 mm"), std::string::npos) << t.out;
+}
+
+// The seed's pulley stops at its height's 400 mm bound; its limits and its installed block are
+// in the design file's terms (mass in kg, height above home), not the central element's inside.
+TEST(OptimiseCli, APulleysLimitIsItsHeightAndItsDesignStatesMassAndHeight) {
+  const std::string out = ::testing::TempDir() + "/cp_opt_pulley.json";
+  const CliRun j = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "pulley", "--out", out, "--json", "--quiet"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  const json o = json::parse(j.out);
+  ASSERT_FALSE(o["limits"].empty());
+  const json& top = o["limits"][0];
+  EXPECT_EQ(top["parameter"], "pulley.height");
+  EXPECT_EQ(top["side"], "upper");
+  EXPECT_EQ(top["unit"], "mm");
+  EXPECT_NEAR(top["bound"].get<double>(), 400.0, 1e-9);
+  EXPECT_NEAR(top["relaxed_to_si"].get<double>(), 0.440, 1e-12);
+  EXPECT_TRUE(top["solved"].get<bool>());
+  EXPECT_LT(top["change_percent"].get<double>(), -1.0);
+  // Ipopt's bound multiplier predicts the re-solve to first order (within a fifth here).
+  EXPECT_NEAR(top["multiplier_change_percent"].get<double>(), top["change_percent"].get<double>(), 0.2 * std::abs(top["change_percent"].get<double>()));
+  ASSERT_TRUE(o["parameters"].contains("pulley.mass_kg"));
+  ASSERT_TRUE(o["parameters"].contains("pulley.height"));
+  EXPECT_FALSE(o["parameters"].contains("pulley.stiffness_N_per_m"));
+  EXPECT_NEAR(o["parameters"]["pulley.height"]["value"].get<double>(), 0.4, 1e-9);
+  const json d = json::parse(readTextFile(out));
+  const json& inst = d["compensation"]["installed"];
+  EXPECT_EQ(inst["strategy"], "pulley");
+  EXPECT_NEAR(inst["pulley"]["mass_kg"].get<double>(), o["parameters"]["pulley.mass_kg"]["value"].get<double>(), 1e-12);
+  EXPECT_NEAR(inst["pulley"]["height"].get<double>(), 400.0, 1e-6);
+  const CliRun t = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "pulley", "--quiet"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("pulley height: at its upper bound 400 mm; relaxed to 440 mm"), std::string::npos) << t.out;
 }
 
 TEST(OptimiseCli, TheBuildableDesignIsWrittenAndReproducesItsWorstCase) {

@@ -743,6 +743,55 @@ TEST(CompensationPhysics, CentralSpringTorquesAreTheEnergyGradientThroughForward
   }
 }
 
+// The pulley (hanging counterweight): V = m |g| l for the cable's run l from the attachment to
+// the pulley, written here from the geometry alone; its torques are V's gradient.
+TEST(CompensationPhysics, PulleyTorquesAreTheHangingMassesEnergyGradientThroughForwardKinematics) {
+  const Case c(seedJson(), 50);
+  Strategy s;
+  s.pulley = true;
+  const CompensationModel model(c.platform, c.spec, s);
+  const double m_kg = 0.12, height_m = 0.3;
+  const Vec3 att(0.004, -0.003, 0.012);
+  CompensationParams p;
+  p.central = CentralParams{m_kg * c.platform.g_B.norm(), 0.0, -height_m, att.x(), att.y(), att.z()};
+  EXPECT_NEAR(model.hangingMassKg(p), m_kg, 1e-15);
+  auto V = [&](const Pose& x) {
+    const Vec3 pulley = c.platform.home.p_BP_B + height_m * Vec3::UnitZ();
+    return m_kg * c.platform.g_B.norm() * (x.p_BP_B + x.R_BP * att - pulley).norm();
+  };
+  PoseData d;
+  double scale = 0;
+  for (std::size_t k = 0; k < 10; ++k) {
+    const Pose& pose = c.samples.samples[k].pose;
+    ASSERT_TRUE(inverseKinematics(c.platform, pose, d).ok());
+    const Vec6 tau = model.torques(d, pose, p);
+    scale = std::max(scale, tau.cwiseAbs().maxCoeff());
+    const Vec6 theta = crankAngles(d);
+    for (int i = 0; i < 6; ++i) {
+      const double h = 1e-3;
+      double v[4];
+      const double st[4] = {-2 * h, -h, h, 2 * h};
+      for (int qq = 0; qq < 4; ++qq) {
+        Vec6 tt = theta;
+        tt(i) += st[qq];
+        const FkResult fk = forwardKinematics(c.platform, tt, pose);
+        ASSERT_TRUE(fk.ok());
+        v[qq] = V(fk.pose);
+      }
+      const double fd = (v[0] - 8 * v[1] + 8 * v[2] - v[3]) / (12 * h);
+      EXPECT_NEAR(tau(i), fd, 1e-9 * tau.cwiseAbs().maxCoeff());
+    }
+  }
+  EXPECT_GT(scale, 1e-3);  // the hanging mass's torques are of the seed's gravity torques' order
+  // The strategy parser keeps the pulley and the central spring apart (one platform slot).
+  Strategy t;
+  std::string error;
+  EXPECT_TRUE(parseStrategy("counterweight+pulley", t, error));
+  EXPECT_TRUE(t.pulley && t.counterweight && !t.central);
+  EXPECT_FALSE(parseStrategy("central+pulley", t, error));
+  EXPECT_NE(error.find("choose one"), std::string::npos) << error;
+}
+
 // ---- The whole run -------------------------------------------------------------------------------
 
 TEST(Optimiser, SharingPerPairAndPerLegNeverDoWorseThanShared) {

@@ -254,11 +254,15 @@ TEST(ReportRecommendation, TheSimplestBuildableStrategyWithinThreePercentOfTheLo
 }
 
 TEST(ReportCli, BillOfMaterialsListsTheRecommendedPartsWithTheirRanges) {
-  // The seed's recommendation is the central spring alone: one ideal gas spring and six motors.
-  // Its push range in bom.csv is computed by bom.cpp; report.json's springs block by the
-  // comparison (compare.cpp) over the same samples: two paths that must agree.
+  // Without its pulley the seed's recommendation is the central spring alone: one ideal gas
+  // spring and six motors. Its push range in bom.csv is computed by bom.cpp; report.json's
+  // springs block by the comparison (compare.cpp) over the same samples: two paths that must agree.
   const std::string dir = tempPath("cp_report_bom");
-  const CliRun rep = run({"report", repoPath("designs/seed-6rss.json"), "--samples", "700", "--parts", "ideal", "--out", dir, "--quiet"});
+  json seed = json::parse(readTextFile(repoPath("designs/seed-6rss.json")));
+  seed["compensation"].erase("pulley");
+  const std::string design = tempPath("cp_report_bom_seed.json");
+  std::ofstream(design) << seed.dump(2);
+  const CliRun rep = run({"report", design, "--samples", "700", "--parts", "ideal", "--out", dir, "--quiet"});
   ASSERT_EQ(rep.code, 0) << rep.err;
   EXPECT_NE(rep.out.find("bom.csv"), std::string::npos);
   const json report = json::parse(readTextFile(dir + "/report.json"));
@@ -303,6 +307,44 @@ TEST(ReportCli, BillOfMaterialsListsTheRecommendedPartsWithTheirRanges) {
   EXPECT_EQ(central, 1);
   EXPECT_EQ(motors, 1);
   EXPECT_NE(readTextFile(dir + "/report.md").find("## Bill of materials: central (ideal parts)"), std::string::npos);
+}
+
+// With its pulley the seed's recommendation is counterweight+pulley: the bill lists the six
+// counterweights, the hanging mass made to measure with its cable's run in use, which is the
+// comparison's springs.pulley range (two paths), and no catalogue spring.
+TEST(ReportCli, TheSeedsBillListsTheHangingMassWithItsCableRun) {
+  const json report = json::parse(readTextFile(repoPath("reports/seed-6rss/report.json")));
+  ASSERT_EQ(report["best_strategy"], "counterweight+pulley");
+  json run_json;
+  for (const auto& s : report["strategies"])
+    if (s["strategy"] == "counterweight+pulley") run_json = s;
+  ASSERT_FALSE(run_json.is_null());
+  const json& sp = run_json["springs"]["pulley"];
+  EXPECT_GT(sp["pull_N"].get<double>(), 0.0);
+  std::istringstream csv(readTextFile(repoPath("reports/seed-6rss/bom.csv")));
+  std::string line;
+  int pulley = 0, counterweights = 0;
+  while (std::getline(csv, line)) {
+    if (line.rfind("counterweight,", 0) == 0) ++counterweights;
+    if (line.rfind("pulley,made to measure,", 0) != 0) continue;
+    ++pulley;
+    std::vector<std::string> f;
+    std::string cell;
+    bool quoted = false;
+    for (char ch : line) {
+      if (ch == '"') quoted = !quoted;
+      else if (ch == ',' && !quoted) f.push_back(cell), cell.clear();
+      else cell += ch;
+    }
+    f.push_back(cell);
+    ASSERT_EQ(f.size(), 11u) << line;
+    EXPECT_EQ(f[7], "mm");
+    EXPECT_NEAR(std::stod(f[5]), 1e3 * sp["cable_run_min_m"].get<double>(), 1e-9 * std::stod(f[5]));
+    EXPECT_NEAR(std::stod(f[6]), 1e3 * sp["cable_run_max_m"].get<double>(), 1e-9 * std::stod(f[6]));
+    EXPECT_NE(f[2].find(" kg"), std::string::npos) << f[2];
+  }
+  EXPECT_EQ(pulley, 1);
+  EXPECT_EQ(counterweights, 1);
 }
 
 }  // namespace

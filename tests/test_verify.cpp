@@ -53,7 +53,7 @@ TEST(VerifyCli, UncompensatedSeedAgreesWithMuJoCoAtTwentyPosesAndMore) {
 }
 
 TEST(VerifyCli, OptimisedDesignsOfEveryStrategyPassToo) {
-  for (const char* strategy : {"torsion", "extension", "counterweight", "central"}) {
+  for (const char* strategy : {"torsion", "extension", "counterweight", "central", "pulley"}) {
     const std::string out = ::testing::TempDir() + "/cp_verify_" + std::string(strategy) + ".json";
     ASSERT_EQ(run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", strategy, "--samples", "2000", "--out", out, "--quiet"}).code, 0);
     const CliRun r = run({"verify", out, "--poses", "4", "--json", "--quiet"});

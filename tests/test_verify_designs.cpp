@@ -59,6 +59,17 @@ TEST(VerifyMotion, ACompensatedDesignAgreesToo) {
   EXPECT_LT(motionRms({out}, 0), 1e-3);
 }
 
+// The pulley's hanging mass rides its cable in MuJoCo (a slide joint under the pulley, a tendon
+// of fixed length over the pulley's site): along the cycle it agrees with Counterpoise's dynamics
+// (RMS about 6e-4); leaving out the mass's inertia in the dynamics gives 1e-2.
+TEST(VerifyMotion, APulleysHangingMassAgreesAlongTheCycle) {
+  const std::string out = ::testing::TempDir() + "verify_motion_cp.json";
+  ASSERT_EQ(test::run({"optimise", test::repoPath("designs/seed-6rss.json"), "--strategy", "counterweight+pulley", "--samples", "4000", "--out", out, "--quiet"})
+                .code,
+            0);
+  EXPECT_LT(motionRms({out}, 0), 1.5e-3);
+}
+
 // A named cycle (motors.duty_cycles) with a payload whose own inertia the design gives: the
 // exported body carries it, so the dynamics' inertia tensor is checked too.
 TEST(VerifyMotion, NamedCyclesWithAPayloadsOwnInertiaAgree) {

@@ -240,7 +240,7 @@ TEST(FrictionBand, TheCompressingCornerIsTheDesignWithItsPushRaisedByTheFriction
     return {0, 0};
   };
   json d1 = d;  // the central spring alone, so that both reports recommend it
-  for (const char* k : {"torsion_spring", "extension_spring", "counterweight"}) d1["compensation"].erase(k);
+  for (const char* k : {"torsion_spring", "extension_spring", "counterweight", "pulley"}) d1["compensation"].erase(k);
   const std::array<double, 2> with_friction = centralBomRange(d1, "catalogue");
   json d0 = d1;
   d0["compensation"]["tolerances"] = {{"central_spring_friction_N", 0.0}};

@@ -55,7 +55,7 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   op->alias("optimize");
   op->add_option("design", optimise.design_path, "Design file (JSON) with workspace and compensation sections")->required();
   op->add_option("--strategy", optimise.strategy,
-                 "none, torsion, extension, counterweight, central, or a '+' combination (e.g. torsion+counterweight)")
+                 "none, torsion, extension, counterweight, central, pulley, or a '+' combination (e.g. torsion+counterweight; central and pulley exclude each other)")
       ->required();
   op->add_option("--out", optimise.out_file, "Write the design with its compensation installed to this file");
   op->add_option("--samples", optimise.samples, "Workspace samples (default: the design's)");

@@ -53,6 +53,14 @@ nlohmann::ordered_json designWithInstalled(const std::string& text, const Design
     o["attachment"] = {c.attachment_x_m / u.length_m, c.attachment_y_m / u.length_m, c.attachment_z_m / u.length_m};
     inst["central_spring"] = o;
   }
+  if (installed.pulley && p.central) {
+    const CentralParams& c = *p.central;
+    nlohmann::ordered_json o;
+    o["mass_kg"] = c.preload_N / spec.gravity_B.norm();
+    o["height"] = -c.anchor_depth_m / u.length_m;
+    o["attachment"] = {c.attachment_x_m / u.length_m, c.attachment_y_m / u.length_m, c.attachment_z_m / u.length_m};
+    inst["pulley"] = o;
+  }
   nlohmann::ordered_json nn = nlohmann::ordered_json::array();
   for (ElementKind k : r.not_needed) nn.push_back(elementKey(k));
   inst["provenance"] = {{"tool", "counterpoise optimise"},

@@ -117,7 +117,7 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
       const double s = p.field->file_unit == 'L' ? spec.units.length_m : p.field->file_unit == 'A' ? spec.units.angle_rad : 1.0;
       const std::string u = p.field->file_unit == 'L' ? spec.units.length_name : p.field->file_unit == 'A' ? spec.units.angle_name : p.field->unit;
       out << fmt::format("  {:<16} {:<22}{} {:>12.6g} {:<8} in [{:.6g}, {:.6g}]{}\n", elementKey(p.element), p.field->key,
-                         model.sets() > 1 && p.element != ElementKind::Central ? fmt::format("[{}]", p.set) : std::string("   "),
+                         model.sets() > 1 && !onPlatform(p.element) ? fmt::format("[{}]", p.set) : std::string("   "),
                          p.value / s, u, p.bound.lo / s, p.bound.hi / s, p.at_bound ? "  (at bound)" : "");
     }
   }

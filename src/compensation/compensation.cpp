@@ -14,6 +14,7 @@ const char* elementKey(ElementKind k) {
     case ElementKind::Extension: return "extension_spring";
     case ElementKind::Counterweight: return "counterweight";
     case ElementKind::Central: return "central_spring";
+    case ElementKind::Pulley: return "pulley";
   }
   return "unknown";
 }
@@ -24,6 +25,7 @@ const char* elementWord(ElementKind k) {
     case ElementKind::Extension: return "extension";
     case ElementKind::Counterweight: return "counterweight";
     case ElementKind::Central: return "central";
+    case ElementKind::Pulley: return "pulley";
   }
   return "unknown";
 }
@@ -34,6 +36,7 @@ bool Strategy::has(ElementKind k) const {
     case ElementKind::Extension: return extension;
     case ElementKind::Counterweight: return counterweight;
     case ElementKind::Central: return central;
+    case ElementKind::Pulley: return pulley;
   }
   return false;
 }
@@ -44,10 +47,11 @@ void Strategy::set(ElementKind k, bool on) {
     case ElementKind::Extension: extension = on; break;
     case ElementKind::Counterweight: counterweight = on; break;
     case ElementKind::Central: central = on; break;
+    case ElementKind::Pulley: pulley = on; break;
   }
 }
 
-int Strategy::count() const { return int(torsion) + int(extension) + int(counterweight) + int(central); }
+int Strategy::count() const { return int(torsion) + int(extension) + int(counterweight) + int(central) + int(pulley); }
 
 bool Strategy::contains(const Strategy& o) const {
   for (int k = 0; k < kElementKinds; ++k)
@@ -76,7 +80,7 @@ bool parseStrategy(const std::string& text, Strategy& out, std::string& error) {
     for (int k = 0; k < kElementKinds; ++k)
       if (item == elementWord(static_cast<ElementKind>(k))) found = k;
     if (found < 0) {
-      error = "unknown element \"" + item + "\"; use none, torsion, extension, counterweight, central, or a '+' combination";
+      error = "unknown element \"" + item + "\"; use none, torsion, extension, counterweight, central, pulley, or a '+' combination";
       return false;
     }
     if (out.has(static_cast<ElementKind>(found))) {
@@ -88,6 +92,10 @@ bool parseStrategy(const std::string& text, Strategy& out, std::string& error) {
   }
   if (!any) {
     error = "empty strategy";
+    return false;
+  }
+  if (out.central && out.pulley) {
+    error = "central and pulley both act at the platform's one central slot; choose one of them";
     return false;
   }
   return true;
@@ -109,6 +117,9 @@ CompensationModel::CompensationModel(const Platform& platform, const DesignSpec&
   if (strategy.extension) need(spec_.extension.has_value(), ElementKind::Extension);
   if (strategy.counterweight) need(spec_.counterweight.has_value(), ElementKind::Counterweight);
   if (strategy.central) need(spec_.central.has_value(), ElementKind::Central);
+  if (strategy.pulley) need(spec_.pulley.has_value(), ElementKind::Pulley);
+  if (strategy.central && strategy.pulley)
+    throw InputError(file_, "/compensation", "strategy " + strategy.name() + ": central and pulley share the platform's central slot");
   for (int i = 0; i < kLegs; ++i) {
     g_u_[static_cast<std::size_t>(i)] = platform.g_B.dot(platform.legs[static_cast<std::size_t>(i)].u_B);
     g_w_[static_cast<std::size_t>(i)] = platform.g_B.dot(platform.legs[static_cast<std::size_t>(i)].w_B);
@@ -116,7 +127,7 @@ CompensationModel::CompensationModel(const Platform& platform, const DesignSpec&
 }
 
 CentralStateT<double> CompensationModel::centralAt(const Pose& pose, const CompensationParams& p) const {
-  return centralState<double>(*p.central, *spec_.central, pose.p_BP_B, pose.R_BP, platform_.home);
+  return centralState<double>(*p.central, *central(), pose.p_BP_B, pose.R_BP, platform_.home);
 }
 
 Mat6 wrenchToTorque(const PoseData& d) {
@@ -137,10 +148,14 @@ Vec6 CompensationModel::torques(const PoseData& d, const Pose& pose, const Compe
 }
 
 double CompensationModel::addedMovingMassKg(const CompensationParams& p) const {
-  if (!strategy_.counterweight) return 0;
-  double m = 0;
-  for (int i = 0; i < kLegs; ++i) m += p.counterweight[static_cast<std::size_t>(setOfLeg(i))].mass_kg;
+  double m = hangingMassKg(p);
+  if (strategy_.counterweight)
+    for (int i = 0; i < kLegs; ++i) m += p.counterweight[static_cast<std::size_t>(setOfLeg(i))].mass_kg;
   return m;
+}
+
+double CompensationModel::hangingMassKg(const CompensationParams& p) const {
+  return strategy_.pulley && p.central ? p.central->preload_N / platform_.g_B.norm() : 0.0;
 }
 
 Vec6 CompensationModel::addedInertiaKgm2(const CompensationParams& p) const {
@@ -177,7 +192,7 @@ CompensationParams CompensationModel::neutral() const {
   if (strategy_.torsion) p.torsion.assign(n, neutralOf<TorsionParamsT>(spec_.torsion->bounds));
   if (strategy_.extension) p.extension.assign(n, neutralOf<ExtensionParamsT>(spec_.extension->bounds));
   if (strategy_.counterweight) p.counterweight.assign(n, neutralOf<CounterweightParamsT>(spec_.counterweight->bounds));
-  if (strategy_.central) p.central = neutralOf<CentralParamsT>(spec_.central->bounds);
+  if (hasCentral()) p.central = neutralOf<CentralParamsT>(central()->bounds);
   return p;
 }
 
@@ -197,6 +212,10 @@ CompensationParams CompensationModel::fromInstalled(const CompensationValues& v)
     if (!v.central) throw InputError(file_, "/compensation/installed/central_spring", "missing installed central spring");
     p.central = v.central;
   }
+  if (strategy_.pulley) {
+    if (!v.pulley) throw InputError(file_, "/compensation/installed/pulley", "missing installed pulley");
+    p.central = v.pulley;
+  }
   return p;
 }
 
@@ -206,7 +225,7 @@ CompensationValues CompensationModel::toInstalled(const CompensationParams& p) c
   v.torsion = p.torsion;
   v.extension = p.extension;
   v.counterweight = p.counterweight;
-  v.central = p.central;
+  (strategy_.pulley ? v.pulley : v.central) = p.central;
   return v;
 }
 

@@ -462,8 +462,8 @@ std::vector<E<double>> readValues(const Cursor& c, const Units& u, std::size_t s
   return out;
 }
 
-CompensationSpec readCompensation(const Cursor& c, const Units& u) {
-  c.allowOnlyKeys({"sharing", "torsion_spring", "extension_spring", "counterweight", "central_spring", "objective",
+CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2) {
+  c.allowOnlyKeys({"sharing", "torsion_spring", "extension_spring", "counterweight", "central_spring", "pulley", "objective",
                    "installed", "catalogue", "tolerances"});
   CompensationSpec cs;
   if (c.has("tolerances")) {
@@ -551,6 +551,29 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u) {
     if (!(e.min_length_m < e.max_length_m)) t.at("max_length").fail("expected max_length > min_length");
     cs.central = e;
   }
+  if (c.has("pulley")) {
+    // Stored as a central element of kind HangingMass: weight m |g| as preload_N, the pulley's
+    // height above the platform's home origin as a negative anchor depth (spec.hpp).
+    const Cursor t = c.at("pulley");
+    t.allowOnlyKeys({"mass_kg", "height", "attachment", "min_length", "max_length"});
+    CentralSpringSpec e;
+    e.kind = CentralKind::HangingMass;
+    const Bound mass = readBound(t.at("mass_kg"), 1.0, true);
+    e.bounds.preload_N = Bound{mass.lo * g_mps2, mass.hi * g_mps2};
+    e.bounds.stiffness_N_per_m = Bound{0.0, 0.0};
+    const Bound h = readBound(t.at("height"), u.length_m, true);
+    if (!(h.lo > 0)) t.at("height").fail("expected the pulley's height above the platform's home origin, above 0");
+    e.bounds.anchor_depth_m = Bound{-h.hi, -h.lo};
+    const Cursor a = t.at("attachment");
+    a.allowOnlyKeys({"x", "y", "z"});
+    e.bounds.attachment_x_m = readBound(a.at("x"), u.length_m, false);
+    e.bounds.attachment_y_m = readBound(a.at("y"), u.length_m, false);
+    e.bounds.attachment_z_m = readBound(a.at("z"), u.length_m, false);
+    e.min_length_m = t.at("min_length").positive(u.length_m);
+    e.max_length_m = t.at("max_length").positive(u.length_m);
+    if (!(e.min_length_m < e.max_length_m)) t.at("max_length").fail("expected max_length > min_length");
+    cs.pulley = e;
+  }
   if (c.has("objective")) {
     const Cursor o = c.at("objective");
     o.allowOnlyKeys({"inertia_weight_Nm_per_kgm2", "rms_weight"});
@@ -559,7 +582,7 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u) {
   }
   if (c.has("installed")) {
     const Cursor in = c.at("installed");
-    in.allowOnlyKeys({"strategy", "torsion_spring", "extension_spring", "counterweight", "central_spring", "provenance"});
+    in.allowOnlyKeys({"strategy", "torsion_spring", "extension_spring", "counterweight", "central_spring", "pulley", "provenance"});
     if (in.has("provenance")) in.at("provenance").requireObject();  // written by optimise; informational
     const std::size_t sets = cs.sharing == Sharing::All ? 1 : cs.sharing == Sharing::PerPair ? 3 : 6;
     CompensationValues& v = cs.values;
@@ -580,6 +603,20 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u) {
       x.attachment_z_m = att.z();
       v.central = x;
       if (!cs.central) e.fail("expected a compensation.central_spring section (kind and stroke) for an installed central spring");
+    }
+    if (in.has("pulley")) {
+      const Cursor e = in.at("pulley");
+      e.allowOnlyKeys({"mass_kg", "height", "attachment"});
+      CentralParams x;
+      x.preload_N = e.at("mass_kg").nonNegative() * g_mps2;
+      x.stiffness_N_per_m = 0;
+      x.anchor_depth_m = -e.at("height").positive(u.length_m);
+      const Eigen::Vector3d att = e.at("attachment").vec3(u.length_m);
+      x.attachment_x_m = att.x();
+      x.attachment_y_m = att.y();
+      x.attachment_z_m = att.z();
+      v.pulley = x;
+      if (!cs.pulley) e.fail("expected a compensation.pulley section (cable-length limits) for an installed pulley");
     }
   }
   return cs;
@@ -689,7 +726,7 @@ DesignSpec parseDesignDom(const detail::Json& j, const std::string& file_label) 
   d.branch = root.at("ik_branch").oneOf({"positive", "negative"}) == "positive" ? IkBranch::Positive
                                                                                 : IkBranch::Negative;
   if (root.has("workspace")) d.workspace = readWorkspace(root.at("workspace"), d.units);
-  if (root.has("compensation")) d.compensation = readCompensation(root.at("compensation"), d.units);
+  if (root.has("compensation")) d.compensation = readCompensation(root.at("compensation"), d.units, d.gravity_B.norm());
   if (root.has("motors")) {
     const Cursor m = root.at("motors");
     m.allowOnlyKeys({"safety_factor", "gear_ratio", "gear_efficiency", "required_crank_speed",

@@ -132,6 +132,9 @@ DynamicsModel buildDynamicsModel(const Platform& platform, const DesignSpec& spe
   }
   if (platform.rod_mass_kg > 0) d.notes.push_back("rods are uniform slender bodies (m L^2 / 12 about their centre of mass, no spin about their axis)");
   d.notes.push_back("springs are massless; a central spring's moving tube is not modelled");
+  if (spec.compensation && spec.compensation->pulley)
+    d.notes.push_back("a pulley's hanging mass rides its cable as a point mass moving along gravity; the pulley wheel's inertia and friction, "
+                      "the cable's mass and stretch, and any swing of the mass are not modelled");
   d.notes.push_back("no friction in joints or gearboxes; springs are frictionless but for a central gas spring's friction band where a part or "
                     "the design gives one");
   return d;
@@ -175,6 +178,21 @@ DynamicsStatus inverseDynamics(const DynamicsModel& dm, const CompensationModel*
   const Vec3 F_P = -b.mass_kg * data.a_G_B;
   W.head<3>() = F_P;
   W.tail<3>() = -(I_B * data.alpha_P_B + data.omega_P_B.cross(I_B * data.omega_P_B)) + c_B.cross(F_P);
+  if (comp && params && comp->hasPulley() && params->central) {
+    // The pulley's hanging mass rises as the cable's run l from attachment to pulley grows, so
+    // the cable pulls m (|g| + l'') (Newton on the mass); the static part holds m |g|, this the
+    // rest. l' = d^.d', l'' = (d'.d' + d.d'' - l'^2) / l for d = attachment - pulley.
+    const CentralParams& c = *params->central;
+    const Vec3 att(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m);
+    Vec3 d = data.pose.p_BP_B + pm.R * att - m.home.p_BP_B;
+    d(2) += c.anchor_depth_m;
+    const Vec3 dd = s.qd.head<3>() + pm.Rd * att, ddd = s.qdd.head<3>() + pm.Rdd * att;
+    const double l = d.norm(), l_rate = d.dot(dd) / l;
+    const double l_acc = (dd.squaredNorm() + d.dot(ddd) - l_rate * l_rate) / l;
+    const Vec3 F = -(comp->hangingMassKg(*params) * l_acc / l) * d;
+    W.head<3>() += F;
+    W.tail<3>() += (pm.R * att).cross(F);
+  }
   Vec6 crank_side = Vec6::Zero();
   for (int i = 0; i < kLegs; ++i) {
     const LegData& ld = data.ik.legs[static_cast<std::size_t>(i)];

@@ -107,7 +107,7 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
       // The arc: tangent cuts at both edges and the middle to start with.
       for (double phi : {gb.lo, 0.5 * (gb.lo + gb.hi), gb.hi})
         fixed_rows.push_back({{static_cast<int>(a), static_cast<int>(bb)}, {-std::cos(phi) / rho_max, -std::sin(phi) / rho_max}, -1.0});
-    } else if (b.kind == ElementKind::Central) {
+    } else if (onPlatform(b.kind)) {
       clo[a] = b.bounds[0].lo;
       chi[a] = b.bounds[0].hi;
       clo[bb] = b.bounds[1].lo;
@@ -145,7 +145,7 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
         v[0] = std::min(mb.hi, m);
         v[1] = m > 0 ? std::max(rb.lo, std::min(rb.hi, rho / m)) : rb.hi;
         v[2] = rho > 0 ? std::max(gb.lo, std::min(gb.hi, wrapInto(std::atan2(cbv, ca), gb.lo - 1e-12))) : 0.5 * (gb.lo + gb.hi);
-      } else if (b.kind == ElementKind::Central) {
+      } else if (onPlatform(b.kind)) {
         v[0] = std::max(b.bounds[0].lo, std::min(b.bounds[0].hi, ca));
         v[1] = std::max(b.bounds[1].lo, std::min(b.bounds[1].hi, cbv));
       } else if (b.kind == ElementKind::Extension) {

@@ -32,20 +32,20 @@ ParameterLayout::ParameterLayout(const CompensationModel& model) : model_(model)
     if (s.extension) add(makeBlock<ExtensionParamsT>(ElementKind::Extension, set, 0, model.extension()->bounds));
     if (s.counterweight) add(makeBlock<CounterweightParamsT>(ElementKind::Counterweight, set, 0, model.counterweight()->bounds));
   }
-  if (s.central) {
+  if (model.hasCentral()) {
     central_ = static_cast<int>(blocks_.size());
-    add(makeBlock<CentralParamsT>(ElementKind::Central, 0, 0, model.central()->bounds));
+    add(makeBlock<CentralParamsT>(model.platformKind(), 0, 0, model.central()->bounds));
   }
   for (int i = 0; i < kLegs; ++i)
     for (int b = 0; b < static_cast<int>(blocks_.size()); ++b) {
       const ElementBlock& blk = blocks_[static_cast<std::size_t>(b)];
-      if (blk.kind == ElementKind::Central || blk.set == model.setOfLeg(i)) leg_blocks_[static_cast<std::size_t>(i)].push_back(b);
+      if (onPlatform(blk.kind) || blk.set == model.setOfLeg(i)) leg_blocks_[static_cast<std::size_t>(i)].push_back(b);
     }
 }
 
 const ElementBlock* ParameterLayout::block(ElementKind kind, int set) const {
   for (const ElementBlock& b : blocks_)
-    if (b.kind == kind && (kind == ElementKind::Central || b.set == set)) return &b;
+    if (b.kind == kind && (onPlatform(kind) || b.set == set)) return &b;
   return nullptr;
 }
 
@@ -63,7 +63,8 @@ CompensationParams ParameterLayout::unpack(const double* x) const {
       case ElementKind::Torsion: p.torsion[set] = fromArray<TorsionParamsT, double>(v); break;
       case ElementKind::Extension: p.extension[set] = fromArray<ExtensionParamsT, double>(v); break;
       case ElementKind::Counterweight: p.counterweight[set] = fromArray<CounterweightParamsT, double>(v); break;
-      case ElementKind::Central: p.central = fromArray<CentralParamsT, double>(v); break;
+      case ElementKind::Central:
+      case ElementKind::Pulley: p.central = fromArray<CentralParamsT, double>(v); break;
     }
   }
   return p;
@@ -77,7 +78,8 @@ void ParameterLayout::pack(const CompensationParams& p, double* x) const {
       case ElementKind::Torsion: toArray(p.torsion[set], v); break;
       case ElementKind::Extension: toArray(p.extension[set], v); break;
       case ElementKind::Counterweight: toArray(p.counterweight[set], v); break;
-      case ElementKind::Central: toArray(*p.central, v); break;
+      case ElementKind::Central:
+      case ElementKind::Pulley: toArray(*p.central, v); break;
     }
   }
 }
@@ -103,15 +105,25 @@ CompensationParams ParameterLayout::clamp(const CompensationParams& p) const {
   return unpack(x.data());
 }
 
+const FieldInfo kPulleyMassField{"mass_kg", "kg", 'S', true};
+const FieldInfo kPulleyHeightField{"height", "m", 'L', false};
+
 std::vector<ParameterValue> ParameterLayout::describe(const CompensationParams& p) const {
   const std::vector<double> x = pack(p);
+  const double g = model_.platform().g_B.norm();
   std::vector<ParameterValue> out;
   for (const ElementBlock& b : blocks_)
     for (int k = 0; k < b.size; ++k) {
       const Bound& bd = b.bounds[static_cast<std::size_t>(k)];
       const double v = x[static_cast<std::size_t>(b.offset + k)];
       const double tol = 1e-6 * std::max(1e-12, bd.hi - bd.lo);
-      out.push_back({b.kind, b.set, &b.fields[k], bd, v, !bd.fixed() && (v <= bd.lo + tol || v >= bd.hi - tol)});
+      ParameterValue q{b.kind, b.set, &b.fields[k], bd, v, !bd.fixed() && (v <= bd.lo + tol || v >= bd.hi - tol)};
+      if (b.kind == ElementKind::Pulley) {
+        if (k == 1) continue;  // the rate, fixed at 0: no parameter of a pulley
+        if (k == 0) q = {b.kind, b.set, &kPulleyMassField, Bound{bd.lo / g, bd.hi / g}, v / g, q.at_bound};
+        if (k == 2) q = {b.kind, b.set, &kPulleyHeightField, Bound{-bd.hi, -bd.lo}, -v, q.at_bound};
+      }
+      out.push_back(q);
     }
   return out;
 }

@@ -29,6 +29,7 @@ Bound* compensationBound(CompensationSpec& spec, ElementKind element, int field)
     case ElementKind::Extension: return spec.extension ? fieldOf(spec.extension->bounds, field) : nullptr;
     case ElementKind::Counterweight: return spec.counterweight ? fieldOf(spec.counterweight->bounds, field) : nullptr;
     case ElementKind::Central: return spec.central ? fieldOf(spec.central->bounds, field) : nullptr;
+    case ElementKind::Pulley: return spec.pulley ? fieldOf(spec.pulley->bounds, field) : nullptr;
   }
   return nullptr;
 }
@@ -131,7 +132,20 @@ std::vector<BoundLimit> activeBoundLimits(const Platform& platform, const Design
       }
     }
   });
-  for (auto& [key, l] : found) out.push_back(l);
+  const double g = platform.g_B.norm();
+  for (auto& [key, l] : found) {
+    if (l.element == ElementKind::Pulley && std::get<1>(key) == 0) {  // its weight, as a mass
+      l.field = &kPulleyMassField;
+      l.bound /= g;
+      l.relaxed /= g;
+    } else if (l.element == ElementKind::Pulley && std::get<1>(key) == 2) {  // -depth, as a height
+      l.field = &kPulleyHeightField;
+      l.bound = -l.bound;
+      l.relaxed = -l.relaxed;
+      l.upper = !l.upper;
+    }
+    out.push_back(l);
+  }
   std::stable_sort(out.begin(), out.end(), [](const BoundLimit& a, const BoundLimit& b) { return a.change_percent < b.change_percent; });
   return out;
 }

@@ -89,7 +89,7 @@ CompensationParams embed(const CompensationParams& from, const CompensationModel
   if (s.torsion && !from.torsion.empty()) p.torsion = from.torsion;
   if (s.extension && !from.extension.empty()) p.extension = from.extension;
   if (s.counterweight && !from.counterweight.empty()) p.counterweight = from.counterweight;
-  if (s.central && from.central) p.central = from.central;
+  if (into.hasCentral() && from.central) p.central = from.central;  // a subset's platform element is the same kind
   return p;
 }
 
@@ -917,9 +917,12 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
     }
   }
   if (const CentralSpringSpec* c = w.model.central()) {
-    margin("central spring length above its minimum", RowKind::CentralAboveMin, c->max_length_m - c->min_length_m, "m");
-    margin("central spring length below its maximum", RowKind::CentralBelowMax, c->max_length_m - c->min_length_m, "m");
-    margin(c->kind == CentralKind::GasSpring ? "central gas spring pushing" : "central extension spring pulling", RowKind::CentralForce,
+    const bool pulley = c->kind == CentralKind::HangingMass;
+    margin(pulley ? "pulley cable run above its minimum" : "central spring length above its minimum", RowKind::CentralAboveMin,
+           c->max_length_m - c->min_length_m, "m");
+    margin(pulley ? "pulley cable run below its maximum" : "central spring length below its maximum", RowKind::CentralBelowMax,
+           c->max_length_m - c->min_length_m, "m");
+    margin(c->kind == CentralKind::GasSpring ? "central gas spring pushing" : pulley ? "pulley cable taut" : "central extension spring pulling", RowKind::CentralForce,
            std::max(c->bounds.preload_N.hi, 1e-9), "N");
   }
 

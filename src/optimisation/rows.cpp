@@ -152,7 +152,8 @@ T blockFunction(const CompensationModel& m, const SamplePool& pool, const ThetaP
         case ElementKind::Extension: return extensionTorque(fromArray<ExtensionParamsT, T>(v), theta);
         case ElementKind::Counterweight:
           return counterweightTorque(fromArray<CounterweightParamsT, T>(v), theta, m.gravityAlongU(r.leg), m.gravityAlongW(r.leg));
-        case ElementKind::Central: return centralRowFunction(m, pool, r, centralStateAtSample(m, pool, r.index, v, centralReference(m, v)));
+        case ElementKind::Central:
+        case ElementKind::Pulley: return centralRowFunction(m, pool, r, centralStateAtSample(m, pool, r.index, v, centralReference(m, v)));
       }
       return T(0.0);
     }
@@ -277,7 +278,7 @@ void RowEvaluator::derivatives(const Row& r, const double* x, double t, bool hes
   out.dt = a.beta;
   double sum = 0;
   forRowBlocks(layout_, r, [&](const ElementBlock& b) {
-    if (hessian && (central_hessian || b.kind != ElementKind::Central)) {
+    if (hessian && (central_hessian || !onPlatform(b.kind))) {
       AD2 v[kAd];
       for (int k = 0; k < b.size; ++k) {
         v[k].value() = AD1(x[b.offset + k], kAd, k);
@@ -325,7 +326,7 @@ void RowEvaluator::derivativesOfRows(const std::vector<Row>& rows, const double*
     double sum = 0;
     forRowBlocks(layout_, r, [&](const ElementBlock& b) {
       AD1 f;
-      if (b.kind == ElementKind::Central) {
+      if (onPlatform(b.kind)) {
         auto it = states.find(r.index);
         if (it == states.end()) it = states.emplace(r.index, centralStateAtSample(model_, pool_, r.index, cv, lref)).first;
         f = centralRowFunction(model_, pool_, r, it->second);
@@ -405,7 +406,7 @@ void RowEvaluator::motorTorques(int sample, const double* x, Vec6& upper, Vec6& 
   for (int i = 0; i < kLegs; ++i) {
     const Row r{RowKind::TorqueUpper, sample, i};
     forRowBlocks(layout_, r, [&](const ElementBlock& b) {
-      if (b.kind != ElementKind::Central) tc(i) += blockFunction<double>(model_, pool_, theta_, r, b, x + b.offset);
+      if (!onPlatform(b.kind)) tc(i) += blockFunction<double>(model_, pool_, theta_, r, b, x + b.offset);
     });
   }
   if (const ElementBlock* c = layout_.centralBlock()) {

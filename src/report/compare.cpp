@@ -22,13 +22,15 @@ std::vector<Strategy> strategiesAllowed(const DesignSpec& spec) {
   if (!spec.compensation) return out;
   const CompensationSpec& c = *spec.compensation;
   const bool t = c.torsion.has_value(), e = c.extension.has_value(), w = c.counterweight.has_value(), z = c.central.has_value();
-  auto add = [&](bool ok, bool a, bool b, bool cw, bool ce) {
+  const bool h = c.pulley.has_value();
+  auto add = [&](bool ok, bool a, bool b, bool cw, bool ce, bool pu = false) {
     if (!ok) return;
     Strategy s;
     s.torsion = a;
     s.extension = b;
     s.counterweight = cw;
     s.central = ce;
+    s.pulley = pu;
     for (const Strategy& o : out)
       if (o.name() == s.name()) return;
     out.push_back(s);
@@ -44,6 +46,11 @@ std::vector<Strategy> strategiesAllowed(const DesignSpec& spec) {
   add(w && z, false, false, true, true);
   add(e && z, false, true, false, true);
   add(t && w, true, false, true, false);
+  // The pulley takes the central spring's place; with a crank counterweight it is the seed's
+  // "counterweights on an auxiliary linkage" beside the crank ones.
+  add(h, false, false, false, false, true);
+  add(h && w, false, false, true, false, true);
+  add(h && t, true, false, false, false, true);
   return out;
 }
 
@@ -181,6 +188,14 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
                     fmtNum(q.attachment_z_m / Ls) + ") " + L + " on the platform; stroke " + fmtNum(c.min_length_m / Ls) + "-" +
                     fmtNum(c.max_length_m / Ls) + " " + L);
   }
+  if (r.strategy.pulley && needed(ElementKind::Pulley) && p.central) {
+    const CentralSpringSpec& c = *model.central();
+    const CentralParams& q = *p.central;
+    parts.push_back("1 x hanging counterweight: " + fmtNum(model.hangingMassKg(p)) + " kg on a cable over a pulley " + fmtNum(-q.anchor_depth_m / Ls) +
+                    " " + L + " above home, attached at (" + fmtNum(q.attachment_x_m / Ls) + ", " + fmtNum(q.attachment_y_m / Ls) + ", " +
+                    fmtNum(q.attachment_z_m / Ls) + ") " + L + " on the platform; cable run to the pulley " + fmtNum(c.min_length_m / Ls) + "-" +
+                    fmtNum(c.max_length_m / Ls) + " " + L);
+  }
   for (ElementKind k : r.not_needed) parts.push_back(std::string("no ") + elementKey(k) + " (not needed: its optimum does nothing)");
   if (parts.empty()) parts.push_back("no compensation parts");
   return parts;
@@ -201,7 +216,8 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
   long count = 0;
   SpringStats& sp = run.springs;
   sp.extension = s.extension;
-  sp.central = s.central;
+  sp.central = s.central || s.pulley;
+  sp.pulley = s.pulley;
   bool first = true;
   for (std::size_t j = 0; j < training.size(); ++j) {
     const Pose& pose = training.samples[j].pose;

@@ -63,9 +63,9 @@ void addPose(const Platform& m, const Strategy& s, const CompensationModel& cm, 
   }
   for (int i = 0; i < kLegs; ++i)
     out.push_back({"platform", i, worst, d.legs[static_cast<std::size_t>(i)].p_BS_B, d.legs[static_cast<std::size_t>((i + 1) % kLegs)].p_BS_B});
-  if (s.central && p.central) {
+  if ((s.central || s.pulley) && p.central) {
     const CentralParams& c = *p.central;
-    out.push_back({"central_spring", -1, worst, Vec3(m.home.p_BP_B - c.anchor_depth_m * Vec3::UnitZ()),
+    out.push_back({s.pulley ? "pulley" : "central_spring", -1, worst, Vec3(m.home.p_BP_B - c.anchor_depth_m * Vec3::UnitZ()),
                    Vec3(pose.p_BP_B + pose.R_BP * Vec3(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m))});
   }
 }
@@ -77,6 +77,7 @@ const char* strokeOf(const std::string& kind) {
   if (kind == "extension_spring") return "#f28e2b";
   if (kind == "counterweight") return "#9c755f";
   if (kind == "central_spring") return "#b07aa1";
+  if (kind == "pulley") return "#edc948";
   return "#76b7b2";
 }
 
@@ -212,6 +213,8 @@ MechanismDrawing drawMechanism(const Platform& m, const DesignSpec& spec, const 
       }
       if (const DrawnPart* c = homePart("central_spring", -1); c && params.central)
         s += dimension(P, c->a_B, m.home.p_BP_B, "anchor " + len(params.central->anchor_depth_m) + " below home", -16);
+      if (const DrawnPart* c = homePart("pulley", -1); c && params.central)
+        s += dimension(P, c->a_B, m.home.p_BP_B, "pulley " + len(-params.central->anchor_depth_m) + " above home", -16);
     }
   }
   // Legend and the mounting not drawn as a dimension.
@@ -221,6 +224,7 @@ MechanismDrawing drawMechanism(const Platform& m, const DesignSpec& spec, const 
   if (strategy.extension) items.push_back({"extension spring", strokeOf("extension_spring")});
   if (strategy.counterweight) items.push_back({"counterweight", strokeOf("counterweight")});
   if (strategy.central) items.push_back({"central spring", strokeOf("central_spring")});
+  if (strategy.pulley) items.push_back({"pulley cable (mass hangs beyond the pulley)", strokeOf("pulley")});
   items.push_back({"worst pose (dashed)", "#e15759"});
   int x = 10;
   for (const auto& [name, colour] : items) {
@@ -238,6 +242,9 @@ MechanismDrawing drawMechanism(const Platform& m, const DesignSpec& spec, const 
   }
   if (strategy.counterweight)
     mount += fmt::format("counterweights {:.4g} {} from the crank; ", params.counterweight[0].angle_offset_rad / Au, spec.units.angle_name);
+  if (strategy.pulley && params.central)
+    mount += fmt::format("pulley cable on the platform at ({:.4g}, {:.4g}, {:.4g}) {} (frame P); ", params.central->attachment_x_m / Lu,
+                         params.central->attachment_y_m / Lu, params.central->attachment_z_m / Lu, Ln);
   if (strategy.central && params.central)
     mount += fmt::format("central spring on the platform at ({:.4g}, {:.4g}, {:.4g}) {} (frame P); ", params.central->attachment_x_m / Lu,
                          params.central->attachment_y_m / Lu, params.central->attachment_z_m / Lu, Ln);

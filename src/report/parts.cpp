@@ -139,6 +139,7 @@ DesignSpec fixedAt(const DesignSpec& spec, const Strategy& s, const Compensation
   if (s.extension) fixAt(c.extension->bounds, p.extension[0]);
   if (s.counterweight) fixAt(c.counterweight->bounds, p.counterweight[0]);
   if (s.central && p.central) fixAt(c.central->bounds, *p.central);
+  if (s.pulley && p.central) fixAt(c.pulley->bounds, *p.central);
   return d;
 }
 
@@ -345,6 +346,8 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
   const bool central_needed = needed(ideal, ElementKind::Central);
   const bool gas = central_needed && cspec && cspec->kind == CentralKind::GasSpring;
   if (needed(ideal, ElementKind::Counterweight)) c.left_ideal.push_back("counterweight: a machined mass, made to the optimum (no catalogue)");
+  if (needed(ideal, ElementKind::Pulley))
+    c.left_ideal.push_back("pulley: a hanging mass made to the optimum on a cable over a fixed pulley (no catalogue)");
   if (central_needed && !gas)
     c.left_ideal.push_back("central_spring: kept ideal; no catalogue choice for a central extension spring (docs/report.md section 4.4)");
   if (!torsion && !extension && !gas) return c;

@@ -21,7 +21,7 @@ OJson parametersJson(const OptimiseResult& r) {
   for (const ParameterValue& p : r.parameters) sets = std::max(sets, p.set + 1);
   for (const ParameterValue& p : r.parameters) {
     std::string name = std::string(elementKey(p.element)) + "." + p.field->key;
-    if (sets > 1 && p.element != ElementKind::Central) name += "[" + std::to_string(p.set) + "]";
+    if (sets > 1 && !onPlatform(p.element)) name += "[" + std::to_string(p.set) + "]";
     out[name] = {{"value", p.value}, {"unit", p.field->unit}, {"lower", p.bound.lo}, {"upper", p.bound.hi}, {"at_bound", p.at_bound}};
   }
   return out;
@@ -231,9 +231,12 @@ std::string compareJson(const ReportInputs& in) {
     if (r.springs.extension)
       sp["extension_spring"] = {{"extension_min_m", r.springs.extension_min_m}, {"extension_max_m", r.springs.extension_max_m},
                                 {"force_min_N", r.springs.extension_force_min_N}, {"force_max_N", r.springs.extension_force_max_N}};
-    if (r.springs.central)
+    if (r.springs.central && !r.springs.pulley)
       sp["central_spring"] = {{"length_min_m", r.springs.central_length_min_m}, {"length_max_m", r.springs.central_length_max_m},
                               {"push_force_min_N", r.springs.central_force_min_N}, {"push_force_max_N", r.springs.central_force_max_N}};
+    if (r.springs.pulley)
+      sp["pulley"] = {{"cable_run_min_m", r.springs.central_length_min_m}, {"cable_run_max_m", r.springs.central_length_max_m},
+                      {"pull_N", -r.springs.central_force_min_N}};
     o["springs"] = sp;
     o["parts"] = r.parts;
     if (c.sized) {
@@ -353,9 +356,12 @@ std::string compareMarkdown(const ReportInputs& in) {
     if (r.springs.extension)
       s += fmt::format(" (spring extension {:.4g}-{:.4g} mm, force {:.4g}-{:.4g} N)", 1e3 * r.springs.extension_min_m,
                        1e3 * r.springs.extension_max_m, r.springs.extension_force_min_N, r.springs.extension_force_max_N);
-    if (r.springs.central)
+    if (r.springs.central && !r.springs.pulley)
       s += fmt::format(" (central spring length {:.4g}-{:.4g} mm, push {:.4g}-{:.4g} N)", 1e3 * r.springs.central_length_min_m,
                        1e3 * r.springs.central_length_max_m, r.springs.central_force_min_N, r.springs.central_force_max_N);
+    if (r.springs.pulley)
+      s += fmt::format(" (pulley cable run {:.4g}-{:.4g} mm, pull {:.4g} N)", 1e3 * r.springs.central_length_min_m, 1e3 * r.springs.central_length_max_m,
+                       -r.springs.central_force_min_N);
     s += "\n";
     if (const std::string b = buildableLine(*in.spec, r.result, r.buildable); !b.empty()) s += "  - " + b + "\n";
   }

@@ -112,18 +112,36 @@ std::string exportMjcf(const Platform& m, const Pose& pose, const PoseData& d, c
       << mp * Lc * Lc / 4 << " " << mp * Lc * Lc / 2 << "\"/>\n";
   x << "      <geom type=\"cylinder\" size=\"" << Lc << " " << 0.02 * Lc << "\" rgba=\"0.3 0.5 0.8 0.6\"/>\n";
   for (int i = 0; i < kLegs; ++i) x << "      <site name=\"joint" << i + 1 << "\" pos=\"" << v3(m.legs[i].p_PS_P) << "\"/>\n";
-  if (comp.model && comp.model->strategy().central) {
+  if (comp.model && comp.model->hasCentral()) {
     const CentralParams& c = *comp.params->central;
     x << "      <site name=\"central_on_platform\" pos=\"" << c.attachment_x_m << " " << c.attachment_y_m << " " << c.attachment_z_m << "\"/>\n";
   }
   x << "    </body>\n";
-  if (comp.model && comp.model->strategy().central)
+  if (comp.model && comp.model->hasCentral())
     x << "    <site name=\"central_anchor\" pos=\"" << v3(m.home.p_BP_B - comp.params->central->anchor_depth_m * Vec3::UnitZ()) << "\"/>\n";
+  // The pulley's hanging mass: a body free to move along gravity only, hung `run` below the
+  // pulley; the cable (a tendon of fixed length over the pulley's site) carries its weight.
+  bool pulley_cable = false;
+  if (comp.model && comp.model->hasPulley()) {
+    const Vec3 pulley = m.home.p_BP_B - comp.params->central->anchor_depth_m * Vec3::UnitZ();
+    const Vec3 down = m.g_B.normalized();
+    const double run = m.characteristic_length_m;
+    const double mass = std::max(tiny, comp.model->hangingMassKg(*comp.params));
+    pulley_cable = true;
+    x << "    <body name=\"pulley_mass\" pos=\"" << v3(pulley + run * down) << "\">\n";
+    x << "      <joint name=\"pulley_slide\" type=\"slide\" axis=\"" << v3(down) << "\" damping=\"0\"/>\n";
+    x << "      <inertial pos=\"0 0 0\" mass=\"" << mass << "\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n";
+    x << "      <site name=\"pulley_mass_site\" pos=\"0 0 0\"/><geom type=\"sphere\" size=\"" << 0.1 * L << "\"/>\n";
+    x << "    </body>\n";
+  }
   x << "  </worldbody>\n";
   // Each rod closes on the platform at its spherical joint.
   x << "  <equality>\n";
   for (int i = 0; i < kLegs; ++i)
     x << "    <connect name=\"platform_joint" << i + 1 << "\" body1=\"rod" << i + 1 << "\" body2=\"platform\" anchor=\"" << v3(d.legs[i].r_B) << "\"/>\n";
+  // MuJoCo holds y - y0 = polycoef[0], y0 the length in the exported (reference) configuration:
+  // the cable keeps the length it has there.
+  if (pulley_cable) x << "    <tendon name=\"pulley_cable_length\" tendon1=\"pulley_cable\" polycoef=\"0 0 0 0 0\"/>\n";
   x << "  </equality>\n";
   // Springs as spatial tendons (stiffness and spring length) with their preload as a constant
   // tendon force (positive pushes).
@@ -139,6 +157,9 @@ std::string exportMjcf(const Platform& m, const Pose& pose, const PoseData& d, c
       preload << "    <motor name=\"extension_preload" << i + 1 << "\" tendon=\"extension_spring" << i + 1
               << "\" ctrllimited=\"false\" gear=\"1\"/> <!-- ctrl = -" << t0 << " N -->\n";
     }
+  if (comp.model && comp.model->hasPulley())
+    tendons << "    <spatial name=\"pulley_cable\"><site site=\"central_on_platform\"/><site site=\"central_anchor\"/>"
+            << "<site site=\"pulley_mass_site\"/></spatial>\n";
   if (comp.model && comp.model->strategy().central) {
     const CentralParams& c = *comp.params->central;
     const CentralSpringSpec& cs = *comp.model->central();
@@ -250,7 +271,7 @@ VerifyPose verifyPose(const Platform& pm, const std::string& label, const Pose& 
   mj_forward(m, data);
   for (int j = 0; j < m->njnt; ++j)
     if (m->jnt_type[j] != mjJNT_HINGE)
-      for (int k = 0; k < (m->jnt_type[j] == mjJNT_FREE ? 6 : 3); ++k) {
+      for (int k = 0; k < (m->jnt_type[j] == mjJNT_FREE ? 6 : m->jnt_type[j] == mjJNT_BALL ? 3 : 1); ++k) {
       const int dof = m->jnt_dofadr[j] + k;
       m->dof_damping[dof] = 2 * 40.0 * std::max(1e-12, data->qM[m->dof_Madr[dof]]);
     }
@@ -361,6 +382,13 @@ MotionVerify verifyMotion(const Platform& pm, const DynamicsModel& dm, const Mot
     for (int k = 0; k < 3; ++k) {
       data->qvel[pf + k] = v(k);
       data->qvel[pf + 3 + k] = w_local(k);
+    }
+    if (comp.model && comp.model->hasPulley()) {
+      // The hanging mass moves down its slide as fast as the cable's run to the pulley grows.
+      const CentralParams& c = *comp.params->central;
+      const Vec3 arm = d0.pose.R_BP * Vec3(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m);
+      const Vec3 dl = d0.pose.p_BP_B + arm - (pm.home.p_BP_B - c.anchor_depth_m * Vec3::UnitZ());
+      data->qvel[m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "pulley_slide")]] = -dl.normalized().dot(v + w.cross(arm));
     }
   }
   mj_forward(m, data);

@@ -8,6 +8,8 @@
 //   counterweight on the crank:   V = -m g . X(theta)                  -> tau = -m g . dX/dtheta
 //   central spring, anchor A below the platform to a point X on it: force F along A->X (gas springs
 //   push, extension springs pull) enters the exact statics as an external wrench on the platform.
+//   pulley (hanging counterweight): a cable from X over a pulley at A above the platform to a mass
+//   m; V = m |g| l + const, so a constant pull m |g| along X->A, the central wrench with k = 0.
 // Parameters are typed per element (design/spec.hpp: TorsionParamsT ...); the physics below is
 // templated on the scalar so the optimiser and the peak search differentiate it automatically.
 #include <optional>
@@ -20,16 +22,19 @@
 
 namespace counterpoise {
 
-enum class ElementKind : int { Torsion = 0, Extension, Counterweight, Central };
-constexpr int kElementKinds = 4;
+enum class ElementKind : int { Torsion = 0, Extension, Counterweight, Central, Pulley };
+constexpr int kElementKinds = 5;
+// The central spring and the pulley act on the platform through one slot (CompensationModel::central):
+// a strategy has at most one of them.
+inline bool onPlatform(ElementKind k) { return k == ElementKind::Central || k == ElementKind::Pulley; }
 const char* elementKey(ElementKind k);   // design-file key: "torsion_spring", ...
 const char* elementWord(ElementKind k);  // strategy word: "torsion", ...
 
 struct Strategy {
-  bool torsion = false, extension = false, counterweight = false, central = false;
+  bool torsion = false, extension = false, counterweight = false, central = false, pulley = false;
   bool has(ElementKind k) const;
   void set(ElementKind k, bool on);
-  bool none() const { return !torsion && !extension && !counterweight && !central; }
+  bool none() const { return !torsion && !extension && !counterweight && !central && !pulley; }
   int count() const;
   // Every element of `other` is in this strategy.
   bool contains(const Strategy& other) const;
@@ -122,8 +127,9 @@ CentralStateT<T> centralState(const CentralParamsT<T>& p, const CentralSpringSpe
   Vec3T<T> d = p_BP_B + arm - home.p_BP_B.template cast<T>();
   d(2) += p.anchor_depth_m;
   st.length_m = sqrt(d.squaredNorm());
-  st.push_force_N = cs.kind == CentralKind::GasSpring ? T(p.preload_N + p.stiffness_N_per_m * (lref - st.length_m))
-                                                      : T(-(p.preload_N + p.stiffness_N_per_m * (st.length_m - lref)));
+  st.push_force_N = cs.kind == CentralKind::GasSpring       ? T(p.preload_N + p.stiffness_N_per_m * (lref - st.length_m))
+                     : cs.kind == CentralKind::HangingMass ? T(-p.preload_N)
+                                                           : T(-(p.preload_N + p.stiffness_N_per_m * (st.length_m - lref)));
   const Vec3T<T> f = d * (st.push_force_N / st.length_m);
   st.wrench.template head<3>() = f;
   st.wrench.template tail<3>() = arm.cross(f);
@@ -139,7 +145,7 @@ CentralStateT<T> centralState(const CentralParamsT<T>& p, const CentralSpringSpe
 // ---- A strategy's parameters and its constant model -----------------------------------------
 
 // One value of every parameter of a strategy: a set per sharing set for the crank elements (empty
-// vectors for elements not in the strategy), one central spring.
+// vectors for elements not in the strategy), one platform element (central spring or pulley).
 struct CompensationParams {
   std::vector<TorsionParams> torsion;
   std::vector<ExtensionParams> extension;
@@ -158,11 +164,16 @@ class CompensationModel {
   int sets() const { return sets_; }
   int setOfLeg(int leg) const { return sets_ == 1 ? 0 : sets_ == 3 ? leg / 2 : leg; }
   bool hasCrankElements() const { return strategy_.torsion || strategy_.extension || strategy_.counterweight; }
-  bool hasCentral() const { return strategy_.central; }
+  // The platform element: the central spring or the pulley (a CentralSpringSpec of kind HangingMass).
+  bool hasCentral() const { return strategy_.central || strategy_.pulley; }
+  bool hasPulley() const { return strategy_.pulley; }
   const TorsionSpringSpec* torsion() const { return strategy_.torsion ? &*spec_.torsion : nullptr; }
   const ExtensionSpringSpec* extension() const { return strategy_.extension ? &*spec_.extension : nullptr; }
   const CounterweightSpec* counterweight() const { return strategy_.counterweight ? &*spec_.counterweight : nullptr; }
-  const CentralSpringSpec* central() const { return strategy_.central ? &*spec_.central : nullptr; }
+  const CentralSpringSpec* central() const {
+    return strategy_.central ? &*spec_.central : strategy_.pulley ? &*spec_.pulley : nullptr;
+  }
+  ElementKind platformKind() const { return strategy_.pulley ? ElementKind::Pulley : ElementKind::Central; }
   const CompensationSpec& spec() const { return spec_; }
   double gravityAlongU(int leg) const { return g_u_[static_cast<std::size_t>(leg)]; }
   double gravityAlongW(int leg) const { return g_w_[static_cast<std::size_t>(leg)]; }
@@ -177,10 +188,12 @@ class CompensationModel {
   // the exact statics.
   Vec6 torques(const PoseData& data, const Pose& pose, const CompensationParams& p) const;
 
-  // Moving mass and rotating inertia the strategy adds (counterweights as point masses; springs
-  // are massless here).
+  // Moving mass the strategy adds (counterweights and a pulley's hanging mass; springs are
+  // massless here), and rotating inertia on the cranks (counterweights as point masses; the
+  // hanging mass moves with its cable instead, which the dynamics layer models).
   double addedMovingMassKg(const CompensationParams& p) const;
   Vec6 addedInertiaKgm2(const CompensationParams& p) const;  // about each motor axis
+  double hangingMassKg(const CompensationParams& p) const;   // the pulley's mass, 0 without one
 
   // Every parameter at its bound nearest to "does nothing" (no spring force, no counterweight
   // mass where the bounds allow), the others mid-range.

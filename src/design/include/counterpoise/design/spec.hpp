@@ -226,7 +226,11 @@ struct CounterweightSpec {
   CounterweightParamsT<Bound> bounds;
 };
 
-enum class CentralKind { GasSpring, ExtensionSpring };
+// HangingMass is the pulley element (strategy "pulley"): a cable from the attachment runs over a
+// pulley at the anchor, above the platform (anchor_depth_m < 0), to a hanging mass. It pulls with
+// preload_N = m |g| whatever the length (stiffness 0); min/max_length bound the cable's run from
+// the attachment to the pulley (the mass must neither reach the pulley nor the floor).
+enum class CentralKind { GasSpring, ExtensionSpring, HangingMass };
 
 struct CentralSpringSpec {
   CentralKind kind = CentralKind::GasSpring;
@@ -244,6 +248,7 @@ struct CompensationValues {
   std::vector<ExtensionParams> extension;
   std::vector<CounterweightParams> counterweight;
   std::optional<CentralParams> central;
+  std::optional<CentralParams> pulley;  // in the central spring's parameters: preload_N = m |g|
 };
 
 // The design's own part catalogues (compensation.catalogue): counterpoise-parts/1 files, each
@@ -269,6 +274,7 @@ struct CompensationSpec {
   std::optional<ExtensionSpringSpec> extension;
   std::optional<CounterweightSpec> counterweight;
   std::optional<CentralSpringSpec> central;
+  std::optional<CentralSpringSpec> pulley;  // kind HangingMass; shares the central spring's slot
   double inertia_weight_Nm_per_kgm2 = 0;  // secondary objective terms
   double rms_weight = 0;
   CompensationValues values;              // empty when nothing is installed

@@ -23,6 +23,10 @@ struct ElementBlock {
 };
 
 // A parameter's value with its description, for output.
+// The pulley's mass and height as the design file states them: the layout keeps its weight
+// m |g| and a negative anchor depth (spec.hpp); describe() and the bound limits report these.
+extern const FieldInfo kPulleyMassField, kPulleyHeightField;
+
 struct ParameterValue {
   ElementKind element;
   int set;

@@ -15,8 +15,9 @@ struct SpringStats {
   bool extension = false;
   double extension_min_m = 0, extension_max_m = 0;  // l - l0 over the workspace, all legs
   double extension_force_min_N = 0, extension_force_max_N = 0;
-  bool central = false;
-  double central_length_min_m = 0, central_length_max_m = 0;
+  bool central = false;  // the platform element: a central spring, or the pulley (`pulley`)
+  bool pulley = false;
+  double central_length_min_m = 0, central_length_max_m = 0;  // a pulley's: the cable's run to it
   double central_force_min_N = 0, central_force_max_N = 0;  // pushing force
 };
 
