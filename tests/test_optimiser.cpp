@@ -704,6 +704,27 @@ TEST(CompensationPhysics, CrankElementTorquesAreTheirEnergyGradients) {
   }
 }
 
+// dV/dtheta_i of a platform-pose energy V by fourth-order central differences, the pose following
+// the cranks through forward kinematics (h = 1e-3 rad: truncation ~ h^4, round-off ~ eps V / h).
+template <class F>
+Vec6 energyGradientThroughFk(const Platform& platform, const Pose& pose, const Vec6& theta, const F& V) {
+  Vec6 g;
+  const double h = 1e-3;
+  const double st[4] = {-2 * h, -h, h, 2 * h};
+  for (int i = 0; i < 6; ++i) {
+    double v[4];
+    for (int qq = 0; qq < 4; ++qq) {
+      Vec6 tt = theta;
+      tt(i) += st[qq];
+      const FkResult fk = forwardKinematics(platform, tt, pose);
+      EXPECT_TRUE(fk.ok());
+      v[qq] = V(fk.pose);
+    }
+    g(i) = (v[0] - 8 * v[1] + 8 * v[2] - v[3]) / (12 * h);
+  }
+  return g;
+}
+
 TEST(CompensationPhysics, CentralSpringTorquesAreTheEnergyGradientThroughForwardKinematics) {
   const Case c(seedJson(), 50);
   Strategy s;
@@ -725,21 +746,8 @@ TEST(CompensationPhysics, CentralSpringTorquesAreTheEnergyGradientThroughForward
     const Pose& pose = c.samples.samples[k].pose;
     ASSERT_TRUE(inverseKinematics(c.platform, pose, d).ok());
     const Vec6 tau = model.torques(d, pose, p);
-    const Vec6 theta = crankAngles(d);
-    for (int i = 0; i < 6; ++i) {
-      const double h = 1e-3;
-      double v[4];
-      const double st[4] = {-2 * h, -h, h, 2 * h};
-      for (int qq = 0; qq < 4; ++qq) {
-        Vec6 tt = theta;
-        tt(i) += st[qq];
-        const FkResult fk = forwardKinematics(c.platform, tt, pose);
-        ASSERT_TRUE(fk.ok());
-        v[qq] = V(fk.pose);
-      }
-      const double fd = (v[0] - 8 * v[1] + 8 * v[2] - v[3]) / (12 * h);
-      EXPECT_NEAR(tau(i), fd, 1e-9 * std::max(1e-3, tau.cwiseAbs().maxCoeff()));
-    }
+    const Vec6 fd = energyGradientThroughFk(c.platform, pose, crankAngles(d), V);
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(tau(i), fd(i), 1e-9 * std::max(1e-3, tau.cwiseAbs().maxCoeff()));
   }
 }
 
@@ -766,21 +774,8 @@ TEST(CompensationPhysics, PulleyTorquesAreTheHangingMassesEnergyGradientThroughF
     ASSERT_TRUE(inverseKinematics(c.platform, pose, d).ok());
     const Vec6 tau = model.torques(d, pose, p);
     scale = std::max(scale, tau.cwiseAbs().maxCoeff());
-    const Vec6 theta = crankAngles(d);
-    for (int i = 0; i < 6; ++i) {
-      const double h = 1e-3;
-      double v[4];
-      const double st[4] = {-2 * h, -h, h, 2 * h};
-      for (int qq = 0; qq < 4; ++qq) {
-        Vec6 tt = theta;
-        tt(i) += st[qq];
-        const FkResult fk = forwardKinematics(c.platform, tt, pose);
-        ASSERT_TRUE(fk.ok());
-        v[qq] = V(fk.pose);
-      }
-      const double fd = (v[0] - 8 * v[1] + 8 * v[2] - v[3]) / (12 * h);
-      EXPECT_NEAR(tau(i), fd, 1e-9 * tau.cwiseAbs().maxCoeff());
-    }
+    const Vec6 fd = energyGradientThroughFk(c.platform, pose, crankAngles(d), V);
+    for (int i = 0; i < 6; ++i) EXPECT_NEAR(tau(i), fd(i), 1e-9 * tau.cwiseAbs().maxCoeff());
   }
   EXPECT_GT(scale, 1e-3);  // the hanging mass's torques are of the seed's gravity torques' order
   // The strategy parser keeps the pulley and the central spring apart (one platform slot).

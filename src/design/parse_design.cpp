@@ -462,6 +462,25 @@ std::vector<E<double>> readValues(const Cursor& c, const Units& u, std::size_t s
   return out;
 }
 
+// The platform element's attachment bounds and its length limits (a central spring's stroke, a
+// pulley's cable run); `min_length_m` is read by the caller, which knows whether 0 is allowed.
+void readPlatformEnd(const Cursor& t, const Units& u, CentralSpringSpec& e, double min_length_m) {
+  const Cursor a = t.at("attachment");
+  a.allowOnlyKeys({"x", "y", "z"});
+  e.bounds.attachment_x_m = readBound(a.at("x"), u.length_m, false);
+  e.bounds.attachment_y_m = readBound(a.at("y"), u.length_m, false);
+  e.bounds.attachment_z_m = readBound(a.at("z"), u.length_m, false);
+  e.min_length_m = min_length_m;
+  e.max_length_m = t.at("max_length").positive(u.length_m);
+  if (!(e.min_length_m < e.max_length_m)) t.at("max_length").fail("expected max_length > min_length");
+}
+
+void setAttachment(CentralParams& x, const Eigen::Vector3d& a) {
+  x.attachment_x_m = a.x();
+  x.attachment_y_m = a.y();
+  x.attachment_z_m = a.z();
+}
+
 CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2) {
   c.allowOnlyKeys({"sharing", "torsion_spring", "extension_spring", "counterweight", "central_spring", "pulley", "objective",
                    "installed", "catalogue", "tolerances"});
@@ -541,14 +560,7 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
     e.bounds.preload_N = readBound(t.at("preload_N"), 1.0, true);
     e.bounds.stiffness_N_per_m = readBound(t.at("stiffness_N_per_m"), 1.0, true);
     e.bounds.anchor_depth_m = readBound(t.at("anchor_depth"), u.length_m, false);
-    const Cursor a = t.at("attachment");
-    a.allowOnlyKeys({"x", "y", "z"});
-    e.bounds.attachment_x_m = readBound(a.at("x"), u.length_m, false);
-    e.bounds.attachment_y_m = readBound(a.at("y"), u.length_m, false);
-    e.bounds.attachment_z_m = readBound(a.at("z"), u.length_m, false);
-    e.min_length_m = t.at("min_length").nonNegative(u.length_m);
-    e.max_length_m = t.at("max_length").positive(u.length_m);
-    if (!(e.min_length_m < e.max_length_m)) t.at("max_length").fail("expected max_length > min_length");
+    readPlatformEnd(t, u, e, t.at("min_length").nonNegative(u.length_m));
     cs.central = e;
   }
   if (c.has("pulley")) {
@@ -564,14 +576,7 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
     const Bound h = readBound(t.at("height"), u.length_m, true);
     if (!(h.lo > 0)) t.at("height").fail("expected the pulley's height above the platform's home origin, above 0");
     e.bounds.anchor_depth_m = Bound{-h.hi, -h.lo};
-    const Cursor a = t.at("attachment");
-    a.allowOnlyKeys({"x", "y", "z"});
-    e.bounds.attachment_x_m = readBound(a.at("x"), u.length_m, false);
-    e.bounds.attachment_y_m = readBound(a.at("y"), u.length_m, false);
-    e.bounds.attachment_z_m = readBound(a.at("z"), u.length_m, false);
-    e.min_length_m = t.at("min_length").positive(u.length_m);
-    e.max_length_m = t.at("max_length").positive(u.length_m);
-    if (!(e.min_length_m < e.max_length_m)) t.at("max_length").fail("expected max_length > min_length");
+    readPlatformEnd(t, u, e, t.at("min_length").positive(u.length_m));
     cs.pulley = e;
   }
   if (c.has("objective")) {
@@ -597,10 +602,7 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
       x.preload_N = e.at("preload_N").nonNegative();
       x.stiffness_N_per_m = e.at("stiffness_N_per_m").nonNegative();
       x.anchor_depth_m = e.at("anchor_depth").number(u.length_m);
-      const Eigen::Vector3d att = e.at("attachment").vec3(u.length_m);
-      x.attachment_x_m = att.x();
-      x.attachment_y_m = att.y();
-      x.attachment_z_m = att.z();
+      setAttachment(x, e.at("attachment").vec3(u.length_m));
       v.central = x;
       if (!cs.central) e.fail("expected a compensation.central_spring section (kind and stroke) for an installed central spring");
     }
@@ -611,10 +613,7 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
       x.preload_N = e.at("mass_kg").nonNegative() * g_mps2;
       x.stiffness_N_per_m = 0;
       x.anchor_depth_m = -e.at("height").positive(u.length_m);
-      const Eigen::Vector3d att = e.at("attachment").vec3(u.length_m);
-      x.attachment_x_m = att.x();
-      x.attachment_y_m = att.y();
-      x.attachment_z_m = att.z();
+      setAttachment(x, e.at("attachment").vec3(u.length_m));
       v.pulley = x;
       if (!cs.pulley) e.fail("expected a compensation.pulley section (cable-length limits) for an installed pulley");
     }
