@@ -353,8 +353,9 @@ TEST(Dynamics, APulleysHangingMassAddsExactlyTheRateOfChangeOfItsEnergy) {
   const double m_kg = 0.15, height_m = 0.25, g = p.g_B.norm();
   const Vec3 att(0.003, 0.002, 0.01);
   CompensationParams params;
-  params.central = CentralParams{m_kg * g, 0.0, -height_m, att.x(), att.y(), att.z()};
-  const Vec3 pulley = p.home.p_BP_B + height_m * Vec3::UnitZ();
+  const double px = -0.01, py = 0.02;  // the pulley off the home origin's vertical
+  params.central = CentralParams{m_kg * g, 0.0, -height_m, att.x(), att.y(), att.z(), px, py};
+  const Vec3 pulley = p.home.p_BP_B + Vec3(px, py, height_m);
   auto l_at = [&](double t) {
     const Vec6 q = smooth(t, 3.0).q;
     const Pose x = poseFromOffset(p, q.head<3>(), q.tail<3>());

@@ -761,10 +761,11 @@ TEST(CompensationPhysics, PulleyTorquesAreTheHangingMassesEnergyGradientThroughF
   const double m_kg = 0.12, height_m = 0.3;
   const Vec3 att(0.004, -0.003, 0.012);
   CompensationParams p;
-  p.central = CentralParams{m_kg * c.platform.g_B.norm(), 0.0, -height_m, att.x(), att.y(), att.z()};
+  const double px = 0.02, py = -0.015;  // the pulley off the home origin's vertical
+  p.central = CentralParams{m_kg * c.platform.g_B.norm(), 0.0, -height_m, att.x(), att.y(), att.z(), px, py};
   EXPECT_NEAR(model.hangingMassKg(p), m_kg, 1e-15);
   auto V = [&](const Pose& x) {
-    const Vec3 pulley = c.platform.home.p_BP_B + height_m * Vec3::UnitZ();
+    const Vec3 pulley = c.platform.home.p_BP_B + Vec3(px, py, height_m);
     return m_kg * c.platform.g_B.norm() * (x.p_BP_B + x.R_BP * att - pulley).norm();
   };
   PoseData d;

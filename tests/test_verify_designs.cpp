@@ -5,6 +5,7 @@
 // (1 - d) / d A f / k (docs/verify.md), more for lighter rods.
 #include <gtest/gtest.h>
 
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -62,11 +63,22 @@ TEST(VerifyMotion, ACompensatedDesignAgreesToo) {
 // The pulley's hanging mass rides its cable in MuJoCo (a slide joint under the pulley, a tendon
 // of fixed length over the pulley's site): along the cycle it agrees with Counterpoise's dynamics
 // (RMS about 6e-4); leaving out the mass's inertia in the dynamics gives 1e-2.
+// The pulley here sits off the home origin's vertical (x 25 mm, y -15 mm), so its cable leans and
+// its position enters both models; held at poses, MuJoCo agrees to a few parts per million.
 TEST(VerifyMotion, APulleysHangingMassAgreesAlongTheCycle) {
-  const std::string out = ::testing::TempDir() + "verify_motion_cp.json";
-  ASSERT_EQ(test::run({"optimise", test::repoPath("designs/seed-6rss.json"), "--strategy", "counterweight+pulley", "--samples", "4000", "--out", out, "--quiet"})
-                .code,
-            0);
+  nlohmann::json d = nlohmann::json::parse(readTextFile(test::repoPath("designs/seed-6rss.json")));
+  d["compensation"]["pulley"]["x"] = 25;
+  d["compensation"]["pulley"]["y"] = -15;
+  const std::string design = ::testing::TempDir() + "verify_motion_cp_design.json", out = ::testing::TempDir() + "verify_motion_cp.json";
+  std::ofstream(design) << d.dump(2);
+  const test::CliRun o = test::run({"optimise", design, "--strategy", "counterweight+pulley", "--samples", "4000", "--out", out, "--json", "--quiet"});
+  ASSERT_EQ(o.code, 0) << o.err;
+  const nlohmann::json oj = nlohmann::json::parse(o.out);
+  EXPECT_NEAR(oj["parameters"]["pulley.x"]["value"].get<double>(), 0.025, 1e-15);
+  EXPECT_NEAR(oj["parameters"]["pulley.y"]["value"].get<double>(), -0.015, 1e-15);
+  const test::CliRun r = test::run({"verify", out, "--poses", "4", "--json", "--quiet"});
+  ASSERT_EQ(r.code, 0) << r.out << r.err;
+  EXPECT_LE(nlohmann::json::parse(r.out)["max_relative_torque_difference"].get<double>(), 1e-4);
   EXPECT_LT(motionRms({out}, 0), 1.5e-3);
 }
 

@@ -57,6 +57,8 @@ nlohmann::ordered_json designWithInstalled(const std::string& text, const Design
     const CentralParams& c = *p.central;
     nlohmann::ordered_json o;
     o["mass_kg"] = c.preload_N / spec.gravity_B.norm();
+    o["x"] = c.anchor_x_m / u.length_m;
+    o["y"] = c.anchor_y_m / u.length_m;
     o["height"] = -c.anchor_depth_m / u.length_m;
     o["attachment"] = {c.attachment_x_m / u.length_m, c.attachment_y_m / u.length_m, c.attachment_z_m / u.length_m};
     inst["pulley"] = o;

@@ -567,7 +567,7 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
     // Stored as a central element of kind HangingMass: weight m |g| as preload_N, the pulley's
     // height above the platform's home origin as a negative anchor depth (spec.hpp).
     const Cursor t = c.at("pulley");
-    t.allowOnlyKeys({"mass_kg", "height", "attachment", "min_length", "max_length"});
+    t.allowOnlyKeys({"mass_kg", "x", "y", "height", "attachment", "min_length", "max_length"});
     CentralSpringSpec e;
     e.kind = CentralKind::HangingMass;
     const Bound mass = readBound(t.at("mass_kg"), 1.0, true);
@@ -576,6 +576,8 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
     const Bound h = readBound(t.at("height"), u.length_m, true);
     if (!(h.lo > 0)) t.at("height").fail("expected the pulley's height above the platform's home origin, above 0");
     e.bounds.anchor_depth_m = Bound{-h.hi, -h.lo};
+    if (t.has("x")) e.bounds.anchor_x_m = readBound(t.at("x"), u.length_m, false);  // default 0: above the home origin
+    if (t.has("y")) e.bounds.anchor_y_m = readBound(t.at("y"), u.length_m, false);
     readPlatformEnd(t, u, e, t.at("min_length").positive(u.length_m));
     cs.pulley = e;
   }
@@ -608,11 +610,13 @@ CompensationSpec readCompensation(const Cursor& c, const Units& u, double g_mps2
     }
     if (in.has("pulley")) {
       const Cursor e = in.at("pulley");
-      e.allowOnlyKeys({"mass_kg", "height", "attachment"});
+      e.allowOnlyKeys({"mass_kg", "x", "y", "height", "attachment"});
       CentralParams x;
       x.preload_N = e.at("mass_kg").nonNegative() * g_mps2;
       x.stiffness_N_per_m = 0;
       x.anchor_depth_m = -e.at("height").positive(u.length_m);
+      if (e.has("x")) x.anchor_x_m = e.at("x").number(u.length_m);
+      if (e.has("y")) x.anchor_y_m = e.at("y").number(u.length_m);
       setAttachment(x, e.at("attachment").vec3(u.length_m));
       v.pulley = x;
       if (!cs.pulley) e.fail("expected a compensation.pulley section (cable-length limits) for an installed pulley");

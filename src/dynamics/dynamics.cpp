@@ -184,8 +184,7 @@ DynamicsStatus inverseDynamics(const DynamicsModel& dm, const CompensationModel*
     // rest. l' = d^.d', l'' = (d'.d' + d.d'' - l'^2) / l for d = attachment - pulley.
     const CentralParams& c = *params->central;
     const Vec3 att(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m);
-    Vec3 d = data.pose.p_BP_B + pm.R * att - m.home.p_BP_B;
-    d(2) += c.anchor_depth_m;
+    const Vec3 d = data.pose.p_BP_B + pm.R * att - centralAnchor(c, m.home);
     const Vec3 dd = s.qd.head<3>() + pm.Rd * att, ddd = s.qdd.head<3>() + pm.Rdd * att;
     const double l = d.norm(), l_rate = d.dot(dd) / l;
     const double l_acc = (dd.squaredNorm() + d.dot(ddd) - l_rate * l_rate) / l;
@@ -227,8 +226,7 @@ Vec6 centralFrictionTorques(const CompensationModel& comp, const CompensationPar
   const CentralParams& c = *params.central;
   // The spring from its anchor to its attachment (centralState's d), and the attachment's velocity.
   const Vec3 arm = pose.R_BP * Vec3(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m);
-  Vec3 d = pose.p_BP_B + arm - comp.platform().home.p_BP_B;
-  d(2) += c.anchor_depth_m;
+  const Vec3 d = pose.p_BP_B + arm - centralAnchor(c, comp.platform().home);
   const double l = d.norm();
   const double l_rate = d.dot(v_B + omega_B.cross(arm)) / l;
   if (!(l_rate < 0)) return Vec6::Zero();

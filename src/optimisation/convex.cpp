@@ -19,7 +19,8 @@ double wrapInto(double a, double lo) {
 
 bool fixedGeometry(const CentralSpringSpec& c) {
   const auto& b = c.bounds;
-  return b.anchor_depth_m.fixed() && b.attachment_x_m.fixed() && b.attachment_y_m.fixed() && b.attachment_z_m.fixed();
+  return b.anchor_depth_m.fixed() && b.anchor_x_m.fixed() && b.anchor_y_m.fixed() && b.attachment_x_m.fixed() && b.attachment_y_m.fixed() &&
+         b.attachment_z_m.fixed();
 }
 
 bool fixedGeometry(const ExtensionSpringSpec& e) {

@@ -8,6 +8,7 @@ namespace {
 
 template <template <class> class E>
 ElementBlock makeBlock(ElementKind kind, int set, int offset, const E<Bound>& b) {
+  static_assert(E<double>::kSize <= kMaxElementSize, "kMaxElementSize (layout.hpp) bounds every block and the rows' AD width");
   ElementBlock blk;
   blk.kind = kind;
   blk.set = set;
@@ -107,6 +108,8 @@ CompensationParams ParameterLayout::clamp(const CompensationParams& p) const {
 
 const FieldInfo kPulleyMassField{"mass_kg", "kg", 'S', true};
 const FieldInfo kPulleyHeightField{"height", "m", 'L', false};
+const FieldInfo kPulleyXField{"x", "m", 'L', false};
+const FieldInfo kPulleyYField{"y", "m", 'L', false};
 
 std::vector<ParameterValue> ParameterLayout::describe(const CompensationParams& p) const {
   const std::vector<double> x = pack(p);
@@ -118,10 +121,13 @@ std::vector<ParameterValue> ParameterLayout::describe(const CompensationParams& 
       const double v = x[static_cast<std::size_t>(b.offset + k)];
       const double tol = 1e-6 * std::max(1e-12, bd.hi - bd.lo);
       ParameterValue q{b.kind, b.set, &b.fields[k], bd, v, !bd.fixed() && (v <= bd.lo + tol || v >= bd.hi - tol)};
+      if (b.kind == ElementKind::Central && k >= 6) continue;  // anchor x, y: fixed below the home origin
       if (b.kind == ElementKind::Pulley) {
         if (k == 1) continue;  // the rate, fixed at 0: no parameter of a pulley
         if (k == 0) q = {b.kind, b.set, &kPulleyMassField, Bound{bd.lo / g, bd.hi / g}, v / g, q.at_bound};
         if (k == 2) q = {b.kind, b.set, &kPulleyHeightField, Bound{-bd.hi, -bd.lo}, -v, q.at_bound};
+        if (k == 6) q.field = &kPulleyXField;
+        if (k == 7) q.field = &kPulleyYField;
       }
       out.push_back(q);
     }

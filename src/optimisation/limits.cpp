@@ -143,6 +143,8 @@ std::vector<BoundLimit> activeBoundLimits(const Platform& platform, const Design
       l.bound = -l.bound;
       l.relaxed = -l.relaxed;
       l.upper = !l.upper;
+    } else if (l.element == ElementKind::Pulley && std::get<1>(key) >= 6) {  // its position, x or y
+      l.field = std::get<1>(key) == 6 ? &kPulleyXField : &kPulleyYField;
     }
     out.push_back(l);
   }

@@ -236,8 +236,7 @@ SearchEvaluation PeakSearch::evaluate(const SearchTarget& target, const Vec6& c)
     case SearchObjective::CrankAngle: f = theta[static_cast<std::size_t>(target.leg)]; break;
     case SearchObjective::CentralLength: {
       const CentralParams& cp = *params_->central;
-      CentralParamsT<AD> q{AD(cp.preload_N), AD(cp.stiffness_N_per_m), AD(cp.anchor_depth_m),
-                           AD(cp.attachment_x_m), AD(cp.attachment_y_m), AD(cp.attachment_z_m)};
+      const CentralParamsT<AD> q = castParams<AD, CentralParamsT>(cp);
       f = centralState<AD>(q, *model_->central(), p, R, m_.home).length_m;
       break;
     }
@@ -255,8 +254,7 @@ SearchEvaluation PeakSearch::evaluate(const SearchTarget& target, const Vec6& c)
       }
       if (model_ && params_ && model_->hasCentral()) {
         const CentralParams& cp = *params_->central;
-        CentralParamsT<AD> q{AD(cp.preload_N), AD(cp.stiffness_N_per_m), AD(cp.anchor_depth_m),
-                             AD(cp.attachment_x_m), AD(cp.attachment_y_m), AD(cp.attachment_z_m)};
+        const CentralParamsT<AD> q = castParams<AD, CentralParamsT>(cp);
         W += centralState<AD>(q, *model_->central(), p, R, m_.home).wrench;
       }
       Eigen::Matrix<AD, 6, 6> Jx;

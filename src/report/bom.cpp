@@ -122,9 +122,9 @@ std::vector<BomRow> billOfMaterials(const ReportInputs& in) {
     UseRange length;
     for (std::size_t j = 0; j < w.size(); ++j) length.add(model.centralAt(w.samples[j].pose, p).length_m / L);
     rows.push_back({"pulley", "made to measure", fmt::format("hanging counterweight, {:.4g} kg, on a cable over a fixed pulley", model.hangingMassKg(p)), 1,
-                    fmt::format("pulley {:.4g} {} above home; cable on the platform at ({:.4g}, {:.4g}, {:.4g}) {}; the cable's run to the pulley "
-                                "in use (the range's unit)",
-                                -cp.anchor_depth_m / L, Ln, cp.attachment_x_m / L, cp.attachment_y_m / L, cp.attachment_z_m / L, Ln),
+                    fmt::format("pulley at ({:.4g}, {:.4g}) {} from home, {:.4g} {} above it; cable on the platform at ({:.4g}, {:.4g}, {:.4g}) {}; "
+                                "the cable's run to the pulley in use (the range's unit)",
+                                cp.anchor_x_m / L, cp.anchor_y_m / L, Ln, -cp.anchor_depth_m / L, Ln, cp.attachment_x_m / L, cp.attachment_y_m / L, cp.attachment_z_m / L, Ln),
                     length.lo, length.hi, Ln, ""});
   }
   if (c.sized) {

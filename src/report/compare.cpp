@@ -192,7 +192,9 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
     const CentralSpringSpec& c = *model.central();
     const CentralParams& q = *p.central;
     parts.push_back("1 x hanging counterweight: " + fmtNum(model.hangingMassKg(p)) + " kg on a cable over a pulley " + fmtNum(-q.anchor_depth_m / Ls) +
-                    " " + L + " above home, attached at (" + fmtNum(q.attachment_x_m / Ls) + ", " + fmtNum(q.attachment_y_m / Ls) + ", " +
+                    " " + L + " above home" +
+                    (q.anchor_x_m != 0 || q.anchor_y_m != 0 ? " at (x, y) = (" + fmtNum(q.anchor_x_m / Ls) + ", " + fmtNum(q.anchor_y_m / Ls) + ") " + L : std::string()) +
+                    ", attached at (" + fmtNum(q.attachment_x_m / Ls) + ", " + fmtNum(q.attachment_y_m / Ls) + ", " +
                     fmtNum(q.attachment_z_m / Ls) + ") " + L + " on the platform; cable run to the pulley " + fmtNum(c.min_length_m / Ls) + "-" +
                     fmtNum(c.max_length_m / Ls) + " " + L);
   }

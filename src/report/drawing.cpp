@@ -65,7 +65,7 @@ void addPose(const Platform& m, const Strategy& s, const CompensationModel& cm, 
     out.push_back({"platform", i, worst, d.legs[static_cast<std::size_t>(i)].p_BS_B, d.legs[static_cast<std::size_t>((i + 1) % kLegs)].p_BS_B});
   if ((s.central || s.pulley) && p.central) {
     const CentralParams& c = *p.central;
-    out.push_back({s.pulley ? "pulley" : "central_spring", -1, worst, Vec3(m.home.p_BP_B - c.anchor_depth_m * Vec3::UnitZ()),
+    out.push_back({s.pulley ? "pulley" : "central_spring", -1, worst, centralAnchor(c, m.home),
                    Vec3(pose.p_BP_B + pose.R_BP * Vec3(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m))});
   }
 }

@@ -118,12 +118,12 @@ std::string exportMjcf(const Platform& m, const Pose& pose, const PoseData& d, c
   }
   x << "    </body>\n";
   if (comp.model && comp.model->hasCentral())
-    x << "    <site name=\"central_anchor\" pos=\"" << v3(m.home.p_BP_B - comp.params->central->anchor_depth_m * Vec3::UnitZ()) << "\"/>\n";
+    x << "    <site name=\"central_anchor\" pos=\"" << v3(centralAnchor(*comp.params->central, m.home)) << "\"/>\n";
   // The pulley's hanging mass: a body free to move along gravity only, hung `run` below the
   // pulley; the cable (a tendon of fixed length over the pulley's site) carries its weight.
   bool pulley_cable = false;
   if (comp.model && comp.model->hasPulley()) {
-    const Vec3 pulley = m.home.p_BP_B - comp.params->central->anchor_depth_m * Vec3::UnitZ();
+    const Vec3 pulley = centralAnchor(*comp.params->central, m.home);
     const Vec3 down = m.g_B.normalized();
     const double run = m.characteristic_length_m;
     const double mass = std::max(tiny, comp.model->hangingMassKg(*comp.params));
@@ -387,7 +387,7 @@ MotionVerify verifyMotion(const Platform& pm, const DynamicsModel& dm, const Mot
       // The hanging mass moves down its slide as fast as the cable's run to the pulley grows.
       const CentralParams& c = *comp.params->central;
       const Vec3 arm = d0.pose.R_BP * Vec3(c.attachment_x_m, c.attachment_y_m, c.attachment_z_m);
-      const Vec3 dl = d0.pose.p_BP_B + arm - (pm.home.p_BP_B - c.anchor_depth_m * Vec3::UnitZ());
+      const Vec3 dl = d0.pose.p_BP_B + arm - centralAnchor(c, pm.home);
       data->qvel[m->jnt_dofadr[mj_name2id(m, mjOBJ_JOINT, "pulley_slide")]] = -dl.normalized().dot(v + w.cross(arm));
     }
   }

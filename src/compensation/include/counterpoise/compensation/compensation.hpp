@@ -97,12 +97,18 @@ struct CentralStateT {
   T push_force_N;  // positive pushes the platform away from the anchor
 };
 
+// The central element's anchor (a pulley's wheel) in B: home origin + (anchor_x, anchor_y, -depth).
+template <class T>
+Vec3T<T> centralAnchor(const CentralParamsT<T>& p, const Pose& home) {
+  return home.p_BP_B.template cast<T>() + Vec3T<T>(p.anchor_x_m, p.anchor_y_m, -p.anchor_depth_m);
+}
+
 // The central spring's length at home.
 template <class T>
 T centralHomeLength(const CentralParamsT<T>& p, const Pose& home) {
   using std::sqrt;
-  Vec3T<T> d = home.R_BP.template cast<T>() * Vec3T<T>(p.attachment_x_m, p.attachment_y_m, p.attachment_z_m);
-  d(2) += p.anchor_depth_m;
+  const Vec3T<T> d = home.p_BP_B.template cast<T>() + home.R_BP.template cast<T>() * Vec3T<T>(p.attachment_x_m, p.attachment_y_m, p.attachment_z_m) -
+                     centralAnchor(p, home);
   return sqrt(d.squaredNorm());
 }
 
@@ -113,7 +119,7 @@ T centralReferenceLength(const CentralParamsT<T>& p, const CentralSpringSpec& cs
   return cs.reference_length_m ? T(*cs.reference_length_m) : centralHomeLength(p, home);
 }
 
-// Anchor `depth` below the platform's home origin (along -z_B), attachment in P. The force is
+// Anchor at centralAnchor (`depth` below the platform's home origin along -z_B), attachment in P. The force is
 // preload_N at the reference length (centralReferenceLength).
 // `lref` is centralReferenceLength(p, cs, home), which depends on the parameters alone: callers
 // that evaluate many poses at one parameter set compute it once.
@@ -124,8 +130,7 @@ CentralStateT<T> centralState(const CentralParamsT<T>& p, const CentralSpringSpe
   CentralStateT<T> st;
   const Vec3T<T> att(p.attachment_x_m, p.attachment_y_m, p.attachment_z_m);
   const Vec3T<T> arm = R_BP * att;
-  Vec3T<T> d = p_BP_B + arm - home.p_BP_B.template cast<T>();
-  d(2) += p.anchor_depth_m;
+  const Vec3T<T> d = p_BP_B + arm - centralAnchor(p, home);
   st.length_m = sqrt(d.squaredNorm());
   st.push_force_N = cs.kind == CentralKind::GasSpring       ? T(p.preload_N + p.stiffness_N_per_m * (lref - st.length_m))
                      : cs.kind == CentralKind::HangingMass ? T(-p.preload_N)
@@ -219,13 +224,7 @@ T CompensationModel::crankTorqueT(int leg, const T& theta, const CompensationPar
     const TorsionParams& e = p.torsion[s];
     tau += torsionTorque(TorsionParamsT<T>{T(e.stiffness_Nm_per_rad), T(e.neutral_angle_rad)}, theta);
   }
-  if (strategy_.extension) {
-    double a[ExtensionParams::kSize];
-    toArray(p.extension[s], a);
-    T b[ExtensionParams::kSize];
-    for (int k = 0; k < ExtensionParams::kSize; ++k) b[k] = T(a[k]);
-    tau += extensionTorque(fromArray<ExtensionParamsT, T>(b), theta);
-  }
+  if (strategy_.extension) tau += extensionTorque(castParams<T, ExtensionParamsT>(p.extension[s]), theta);
   if (strategy_.counterweight) {
     const CounterweightParams& e = p.counterweight[s];
     tau += counterweightTorque(CounterweightParamsT<T>{T(e.mass_kg), T(e.arm_radius_m), T(e.angle_offset_rad)}, theta,

@@ -177,18 +177,21 @@ struct CounterweightParamsT {
 
 // Spring between a base anchor at depth below the platform's home origin and a point on the
 // platform (frame P). Gas springs push, extension springs pull; preload is the force at home.
+// The anchor sits at home origin + (anchor_x, anchor_y, -anchor_depth) in B: a central spring's
+// anchor_x/y are fixed at 0 (directly below), a pulley's are its horizontal position.
 template <class T>
 struct CentralParamsT {
-  T preload_N{}, stiffness_N_per_m{}, anchor_depth_m{}, attachment_x_m{}, attachment_y_m{}, attachment_z_m{};
-  static constexpr int kSize = 6;
+  T preload_N{}, stiffness_N_per_m{}, anchor_depth_m{}, attachment_x_m{}, attachment_y_m{}, attachment_z_m{}, anchor_x_m{}, anchor_y_m{};
+  static constexpr int kSize = 8;
   static constexpr FieldInfo kFields[kSize] = {{"preload_N", "N", 'S', true},   {"stiffness_N_per_m", "N/m", 'S', true},
                                                {"anchor_depth", "m", 'L', false}, {"attachment_x", "m", 'L', false},
-                                               {"attachment_y", "m", 'L', false}, {"attachment_z", "m", 'L', false}};
+                                               {"attachment_y", "m", 'L', false}, {"attachment_z", "m", 'L', false},
+                                               {"anchor_x", "m", 'L', false},     {"anchor_y", "m", 'L', false}};
   template <class F> void forEach(F&& f) {
-    f(preload_N); f(stiffness_N_per_m); f(anchor_depth_m); f(attachment_x_m); f(attachment_y_m); f(attachment_z_m);
+    f(preload_N); f(stiffness_N_per_m); f(anchor_depth_m); f(attachment_x_m); f(attachment_y_m); f(attachment_z_m); f(anchor_x_m); f(anchor_y_m);
   }
   template <class F> void forEach(F&& f) const {
-    f(preload_N); f(stiffness_N_per_m); f(anchor_depth_m); f(attachment_x_m); f(attachment_y_m); f(attachment_z_m);
+    f(preload_N); f(stiffness_N_per_m); f(anchor_depth_m); f(attachment_x_m); f(attachment_y_m); f(attachment_z_m); f(anchor_x_m); f(anchor_y_m);
   }
 };
 
@@ -209,6 +212,16 @@ E<T> fromArray(const T* in) {
   int k = 0;
   e.forEach([&](T& v) { v = in[k++]; });
   return e;
+}
+
+// A parameter set in another scalar type (for automatic differentiation), field by field.
+template <class T, template <class> class E>
+E<T> castParams(const E<double>& e) {
+  double a[E<double>::kSize];
+  toArray(e, a);
+  T b[E<double>::kSize];
+  for (int k = 0; k < E<double>::kSize; ++k) b[k] = T(a[k]);
+  return fromArray<E, T>(b);
 }
 
 struct TorsionSpringSpec {

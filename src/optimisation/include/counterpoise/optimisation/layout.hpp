@@ -10,7 +10,7 @@
 
 namespace counterpoise {
 
-constexpr int kMaxElementSize = 7;
+constexpr int kMaxElementSize = 8;
 
 // One element's parameter set as a block of variables.
 struct ElementBlock {
@@ -25,7 +25,7 @@ struct ElementBlock {
 // A parameter's value with its description, for output.
 // The pulley's mass and height as the design file states them: the layout keeps its weight
 // m |g| and a negative anchor depth (spec.hpp); describe() and the bound limits report these.
-extern const FieldInfo kPulleyMassField, kPulleyHeightField;
+extern const FieldInfo kPulleyMassField, kPulleyHeightField, kPulleyXField, kPulleyYField;
 
 struct ParameterValue {
   ElementKind element;
