@@ -200,6 +200,28 @@ TEST(OptimiseCli, APulleysLimitIsItsHeightAndItsDesignStatesMassAndHeight) {
   EXPECT_NE(t.out.find("pulley height: at its upper bound 400 mm; relaxed to 440 mm"), std::string::npos) << t.out;
 }
 
+// With catalogue parts an extension spring is never softer than the catalogue's softest
+// (mcmaster-9654K413, 0.02277 N/mm in designs/parts/extension-springs.json); --parts ideal keeps
+// the design's 0 N/m (the seed's worst case hardly depends on the rate, so the value itself is
+// not asserted there).
+TEST(OptimiseCli, ExtensionSpringsStayAtOrAboveTheCataloguesSoftestRate) {
+  for (const char* parts : {"catalogue", "ideal"}) {
+    const CliRun r = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "extension", "--samples", "2000", "--parts", parts, "--json", "--quiet"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json j = json::parse(r.out);
+    const json& k = j["parameters"]["extension_spring.stiffness_N_per_m"];
+    if (std::string(parts) == "catalogue") {
+      EXPECT_DOUBLE_EQ(k["lower"].get<double>(), 22.77);
+      EXPECT_GE(k["value"].get<double>(), 22.77);
+      ASSERT_TRUE(j["rate_floor"].is_string());
+      EXPECT_NE(j["rate_floor"].get<std::string>().find("mcmaster-9654K413"), std::string::npos);
+    } else {
+      EXPECT_EQ(k["lower"].get<double>(), 0.0);
+      EXPECT_TRUE(j["rate_floor"].is_null());
+    }
+  }
+}
+
 TEST(OptimiseCli, TheBuildableDesignIsWrittenAndReproducesItsWorstCase) {
   // --parts catalogue (the default): --out writes the design with the catalogue spring, and its
   // worst case is what `torque` gives at its worst pose.

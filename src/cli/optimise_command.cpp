@@ -55,9 +55,11 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
   oo.threads = o.threads;
   oo.search = o.search == "full";
   oo.progress = [&](const std::string&, int d, int t) { stage.update(d, t); };
-  OptimiseContext ctx(platform, spec, training, so, oo);
-  const OptimiseResult r = optimiseStrategy(ctx, strategy);
   const bool catalogue_parts = o.parts == "catalogue";
+  DesignSpec floored = spec;  // the bounds the optimiser sees: the catalogue's softest extension rate
+  const std::string rate_floor = catalogue_parts && strategy.extension ? applyCatalogueRateFloor(floored, part_catalogues) : std::string();
+  OptimiseContext ctx(platform, floored, training, so, oo);
+  const OptimiseResult r = optimiseStrategy(ctx, strategy);
   BuildableChoice buildable;
   if (catalogue_parts && r.summary.IsSolutionUsable()) buildable = chooseBuildable(ctx, r, part_catalogues);
   stage.finish();
@@ -73,6 +75,7 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
                         h.poses_added, h.working_rows, h.solver_iterations, h.seconds);
   };
   nlohmann::ordered_json j = nlohmann::ordered_json::parse(optimiseResultJson(r, platform, spec, 2, &buildable, catalogue_parts));
+  j["rate_floor"] = rate_floor.empty() ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(rate_floor);
   if (!r.summary.IsSolutionUsable()) {
     if (o.json) out << j.dump(2) << "\n";
     if (o.verbose) history(err);
@@ -133,6 +136,7 @@ int runOptimise(const OptimiseCliOptions& o, std::ostream& out, std::ostream& er
   if (r.added_mass_kg > 0) out << fmt::format("added moving mass: {:.4g} kg; added inertia per crank: {:.4g} kg m^2\n", r.added_mass_kg, r.added_inertia_kgm2.maxCoeff());
   out << fmt::format("worst pose (--pose, {} and {}): {} leg {} payload \"{}\"\n", spec.units.length_name, spec.units.angle_name,
                      poseOffsetString(platform, r.worst.pose), r.worst.leg + 1, platform.loads[static_cast<std::size_t>(r.worst.load)].name);
+  if (!rate_floor.empty()) out << "parts: " << rate_floor << "\n";
   if (const std::string b = buildableLine(spec, r, buildable); !b.empty()) out << b << "\n";
   else if (!catalogue_parts) out << "parts: ideal (--parts ideal): no catalogue parts chosen\n";
   if (o.verbose) history(out);

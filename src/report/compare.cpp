@@ -314,7 +314,9 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   // The part catalogues, read before any work (a bad parts file stops here).
   const PartCatalogues part_catalogues = catalogue_parts ? partCataloguesFor(spec) : PartCatalogues{};
   if (cmp.sized) cmp.motors = *spec.motors;
-  OptimiseContext ctx(m, spec, training, sampling, options);
+  DesignSpec floored = spec;  // the bounds the optimiser sees: the catalogue's softest extension rate
+  if (catalogue_parts) cmp.rate_floor = applyCatalogueRateFloor(floored, part_catalogues);
+  OptimiseContext ctx(m, floored, training, sampling, options);
   ctx.prepare();
   // Waves by the number of elements: a combination's subsets are done before it. Within a wave
   // the strategies run in parallel, each on one thread.
@@ -454,8 +456,9 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
     parts += "; ";
   }
   const double w = b.result.peak_worst_case_Nm, wi = ideal.peak_worst_case_Nm;
+  const double change = wi > 0 ? 100 * (w / wi - 1) : 0.0;
   std::string line = fmt::format("buildable {}: {}worst case {:.4g} N m against {:.4g} N m ideal ({:+.1f} %; {} candidates, {} re-solved, {} in full)", s, parts, w,
-                                 wi, wi > 0 ? 100 * (w / wi - 1) : 0.0, b.candidates, b.refits_ok, b.full_runs);
+                                 wi, std::abs(change) < 0.05 ? 0.0 : change, b.candidates, b.refits_ok, b.full_runs);
   if (!b.corners.empty()) {
     const ToleranceCorner* top = &b.corners[0];
     for (const ToleranceCorner& k : b.corners)

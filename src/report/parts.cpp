@@ -35,6 +35,25 @@ PartCatalogues partCataloguesFor(const DesignSpec& spec) {
   return c;
 }
 
+std::string applyCatalogueRateFloor(DesignSpec& spec, const PartCatalogues& catalogues) {
+  if (!spec.compensation || !spec.compensation->extension || catalogues.extension.empty()) return "";
+  const ExtensionPart* softest = &catalogues.extension.front();
+  for (const ExtensionPart& p : catalogues.extension)
+    if (p.rate_N_per_m < softest->rate_N_per_m || (p.rate_N_per_m == softest->rate_N_per_m && p.id < softest->id)) softest = &p;
+  Bound& k = spec.compensation->extension->bounds.stiffness_N_per_m;
+  if (!(k.lo < softest->rate_N_per_m)) return "";
+  if (k.hi < softest->rate_N_per_m)
+    return fmt::format("the design's extension spring rates (up to {:.4g} N/m) are all below the catalogue's softest, {:.4g} N/m ({}): no "
+                       "catalogue spring can be one; the bounds are kept",
+                       k.hi, softest->rate_N_per_m, softest->id);
+  const double was = k.lo;
+  k.lo = softest->rate_N_per_m;
+  return fmt::format("extension springs are held at or above the catalogue's softest rate, {:.4g} N/m ({}), not the design's {:.4g} N/m: a "
+                     "softer one acts as a constant force, which is a constant-force spring or the pulley, not an extension spring "
+                     "(--parts ideal keeps the design's bound)",
+                     k.lo, softest->id, was);
+}
+
 namespace {
 
 template <class P, class D>

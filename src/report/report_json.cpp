@@ -219,6 +219,7 @@ std::string compareJson(const ReportInputs& in) {
                     {"task_workspace_poses_checked", c.task_poses_checked},
                     {"task_workspace_failures", c.task_failures}};
   j["search"] = c.search ? "full" : "none";
+  j["rate_floor"] = c.rate_floor.empty() ? OJson(nullptr) : OJson(c.rate_floor);
   j["best_strategy"] = c.runs[static_cast<std::size_t>(c.best)].result.strategy.name();
   OJson runs = OJson::array();
   for (const StrategyRun& r : c.runs) {
@@ -349,6 +350,7 @@ std::string compareMarkdown(const ReportInputs& in) {
   s += c.catalogue_parts ? "\n*buildable*: the worst case with catalogue springs and their mounting re-optimised (section \"Parts per strategy\"); - nothing to buy; "
                            "none: no catalogue part fits (not recommended); \\* a central extension spring stays ideal.\n"
                          : "\n*buildable*: off (`--parts ideal`): every figure is for ideal parts.\n";
+  if (!c.rate_floor.empty()) s += "\nParts: " + c.rate_floor + ".\n";
   s += "\n## Parts per strategy\n\n";
   for (const StrategyRun& r : c.runs) {
     s += "- **" + r.result.strategy.name() + "**: ";
@@ -452,6 +454,7 @@ std::string compareText(const ReportInputs& in) {
   s += c.catalogue_parts ? "buildable: the worst case with catalogue springs, mounting re-optimised (parts below); - nothing to buy; none: no catalogue part fits; "
                            "* a central extension spring stays ideal\n"
                          : "buildable: off (--parts ideal): every figure is for ideal parts\n";
+  if (!c.rate_floor.empty()) s += "parts: " + c.rate_floor + "\n";
   if (!c.search) s += "search off (--search none): the peaks are over the training samples only and can read low\n";
   const StrategyRun& best = c.runs[static_cast<std::size_t>(c.best)];
   s += "best: " + best.result.strategy.name() + "\n";

@@ -66,6 +66,7 @@ constexpr double kSimplerMargin = 0.03;
 
 struct Comparison {
   bool catalogue_parts = true;  // buildable designs chosen (--parts catalogue)
+  std::string rate_floor;        // applyCatalogueRateFloor's note (parts.hpp), "" when it changed nothing
   std::vector<StrategyRun> runs;  // none first
   int best = 0;                   // the simplest within kSimplerMargin of the lowest worst case
   bool search = true;             // false with --search none: worst cases are over the training samples

@@ -23,6 +23,10 @@ PartCatalogues builtinPartCatalogues();
 // The built-in lists, each replaced by the design's own (compensation.catalogue) where it names
 // one. Throws InputError naming the parts file (and the JSON path) when one cannot be read.
 PartCatalogues partCataloguesFor(const DesignSpec& spec);
+// With catalogue parts, an extension spring is never softer than the catalogue's softest: raises
+// the design's lower rate bound to it (a zero rate is a constant force, which no extension spring
+// gives). Returns what it did, for the output, or "" when the bound already reaches it.
+std::string applyCatalogueRateFloor(DesignSpec& spec, const PartCatalogues& catalogues);
 
 struct PartsOptions {
   int nearest = 8;    // candidates per element, nearest in the figures that matter
