@@ -31,7 +31,7 @@ nlohmann::ordered_json setsJson(const std::vector<E<double>>& sets, const Units&
 
 }  // namespace
 
-nlohmann::ordered_json designWithInstalled(const std::string& text, const DesignSpec& spec, const CompensationModel&,
+nlohmann::ordered_json designWithInstalled(const std::string& text, const DesignSpec& spec, const CompensationModel& model,
                                            const OptimiseResult& r, const std::vector<ChosenPart>* catalogue_parts) {
   nlohmann::ordered_json j = nlohmann::ordered_json::parse(text);
   nlohmann::ordered_json inst;
@@ -56,7 +56,7 @@ nlohmann::ordered_json designWithInstalled(const std::string& text, const Design
   if (installed.pulley && p.central) {
     const CentralParams& c = *p.central;
     nlohmann::ordered_json o;
-    o["mass_kg"] = c.preload_N / spec.gravity_B.norm();
+    o["mass_kg"] = model.hangingMassKg(p);
     o["x"] = c.anchor_x_m / u.length_m;
     o["y"] = c.anchor_y_m / u.length_m;
     o["height"] = -c.anchor_depth_m / u.length_m;
