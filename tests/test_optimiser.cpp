@@ -578,8 +578,8 @@ TEST(OptimiserDerivatives, CentralHessiansPerSampleEqualTheRowsHessians) {
     pool.addSamples(c.samples);
     const ThetaPoints th;
     const RowEvaluator eval(model, layout, pool, th, RowScales{0.04, 0.05});
-    std::vector<double> x(6);
-    for (int k = 0; k < 6; ++k) x[static_cast<std::size_t>(k)] = layout.bound(k).lo + 0.61 * (layout.bound(k).hi - layout.bound(k).lo);
+    std::vector<double> x(static_cast<std::size_t>(layout.size()));
+    for (int k = 0; k < layout.size(); ++k) x[static_cast<std::size_t>(k)] = layout.bound(k).lo + 0.61 * (layout.bound(k).hi - layout.bound(k).lo);
     std::map<std::pair<int, int>, double> rows_h, summed_h;
     std::map<int, RowEvaluator::CentralWeights> weights;
     double lambda = 0.3;
