@@ -277,17 +277,7 @@ TEST(ReportCli, BillOfMaterialsListsTheRecommendedPartsWithTheirRanges) {
   EXPECT_EQ(line, "element,part_id,description,quantity,mounting,range_min,range_max,range_unit,strategy,parts_basis,source");
   int motors = 0, central = 0;
   while (std::getline(csv, line)) {
-    std::vector<std::string> f;
-    std::string cell;
-    bool quoted = false;
-    for (char ch : line) {
-      if (ch == '"') quoted = !quoted;
-      else if (ch == ',' && !quoted) {
-        f.push_back(cell);
-        cell.clear();
-      } else cell += ch;
-    }
-    f.push_back(cell);
+    const std::vector<std::string> f = test::csvFields(line);
     ASSERT_EQ(f.size(), 11u) << line;
     EXPECT_EQ(f[8], best);
     EXPECT_EQ(f[9], "ideal");
@@ -328,15 +318,7 @@ TEST(ReportCli, TheSeedsBillListsTheHangingMassWithItsCableRun) {
     if (line.rfind("counterweight,", 0) == 0) ++counterweights;
     if (line.rfind("pulley,made to measure,", 0) != 0) continue;
     ++pulley;
-    std::vector<std::string> f;
-    std::string cell;
-    bool quoted = false;
-    for (char ch : line) {
-      if (ch == '"') quoted = !quoted;
-      else if (ch == ',' && !quoted) f.push_back(cell), cell.clear();
-      else cell += ch;
-    }
-    f.push_back(cell);
+    const std::vector<std::string> f = test::csvFields(line);
     ASSERT_EQ(f.size(), 11u) << line;
     EXPECT_EQ(f[7], "mm");
     EXPECT_NEAR(std::stod(f[5]), 1e3 * sp["cable_run_min_m"].get<double>(), 1e-9 * std::stod(f[5]));

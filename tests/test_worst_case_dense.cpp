@@ -224,15 +224,7 @@ TEST(FrictionBand, TheCompressingCornerIsTheDesignWithItsPushRaisedByTheFriction
     while (std::getline(bom, line)) {
       if (line.rfind("central_spring,test-gas-2N,", 0) != 0) continue;
       EXPECT_EQ(line.find("friction") != std::string::npos, tag == "catalogue") << line;
-      std::vector<std::string> f;  // CSV fields; quoted ones may hold commas
-      std::string cur;
-      bool quoted = false;
-      for (char ch : line) {
-        if (ch == '"') quoted = !quoted;
-        else if (ch == ',' && !quoted) f.push_back(cur), cur.clear();
-        else cur += ch;
-      }
-      f.push_back(cur);
+      const std::vector<std::string> f = test::csvFields(line);  // quoted fields may hold commas
       EXPECT_EQ(f.size(), 11u) << line;
       return {std::stod(f.at(5)), std::stod(f.at(6))};  // range_min, range_max
     }

@@ -53,4 +53,17 @@ Pose applyTwist(const Pose& x, const Vec6& t) {
   return y;
 }
 
+std::vector<std::string> csvFields(const std::string& line) {
+  std::vector<std::string> f;
+  std::string cell;
+  bool quoted = false;
+  for (char ch : line) {
+    if (ch == '"') quoted = !quoted;
+    else if (ch == ',' && !quoted) f.push_back(cell), cell.clear();
+    else cell += ch;
+  }
+  f.push_back(cell);
+  return f;
+}
+
 }  // namespace counterpoise::test

@@ -25,4 +25,7 @@ double potentialEnergy(const DesignSpec& spec, int load, const Vec6& theta, cons
 // Perturbs a pose by a twist (v, w) in B: p += v, R = exp(w) R.
 Pose applyTwist(const Pose& x, const Vec6& twist);
 
+// The fields of one CSV line; a quoted field may hold commas (its quotes are dropped).
+std::vector<std::string> csvFields(const std::string& line);
+
 }  // namespace counterpoise::test
