@@ -173,7 +173,6 @@ namespace {
 // A force-like parameter at the bound nearest zero; any other mid-range.
 template <template <class> class E>
 E<double> neutralOf(const E<Bound>& b) {
-  E<double> v;
   Bound bs[E<double>::kSize];
   toArray<E, Bound>(b, bs);
   double x[E<double>::kSize];
