@@ -9,6 +9,7 @@
 
 #include "counterpoise/design/parse.hpp"
 #include "counterpoise/optimisation/optimise.hpp"
+#include "counterpoise/optimisation/peak_search.hpp"
 #include "dense_search.hpp"
 
 namespace {
@@ -115,6 +116,67 @@ void BM_OptimiseOverCorners(benchmark::State& state, const char* strategy_name) 
   state.counters["worst_over_corners_mNm"] = worst_corners * 1e3;
 }
 BENCHMARK_CAPTURE(BM_OptimiseOverCorners, torsion, "torsion")->Arg(20000)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+
+// The peak search alone, uncompensated seed: one local maximisation of a motor torque from each
+// motor's and sign's highest training sample (the starts the optimiser takes first), per search;
+// and one evaluation (objective, constraints and their pose gradients) at those starts.
+struct SearchStarts {
+  std::vector<SearchTarget> targets;
+  std::vector<Vec6> starts;
+};
+SearchStarts topStarts(const SeedRun& run) {
+  SearchStarts out;
+  const std::vector<WorkspaceSample>& ss = run.training.samples;
+  for (int leg = 0; leg < kLegs; ++leg)
+    for (double sign : {1.0, -1.0}) {
+      std::size_t best = 0;
+      double bv = -1e300;
+      for (std::size_t j = 0; j < ss.size(); ++j) {
+        const double v = sign * run.training.torque(j, 0)(leg);
+        if (v > bv) {
+          bv = v;
+          best = j;
+        }
+      }
+      out.targets.push_back(SearchTarget{SearchObjective::MotorTorque, leg, 0, sign});
+      out.starts.push_back(workspaceCoordinates(run.m, *seedSpec().workspace, ss[best].pose));
+    }
+  return out;
+}
+
+void BM_PeakSearchPerSearch(benchmark::State& state) {
+  const SeedRun run(state, "torsion");
+  const SearchStarts st = topStarts(run);
+  const PeakSearch search(run.m, *seedSpec().workspace, nullptr, nullptr);
+  long iterations = 0, evaluations = 0, searches = 0;
+  for (auto _ : state)
+    for (std::size_t k = 0; k < st.targets.size(); ++k) {
+      const SearchResult r = search.maximise(st.targets[k], st.starts[k]);
+      benchmark::DoNotOptimize(r.value);
+      iterations += r.iterations;
+      evaluations += r.evaluations;
+      ++searches;
+    }
+  state.SetItemsProcessed(searches);
+  state.counters["iterations_per_search"] = static_cast<double>(iterations) / static_cast<double>(std::max(1L, searches));
+  state.counters["evaluations_per_search"] = static_cast<double>(evaluations) / static_cast<double>(std::max(1L, searches));
+}
+BENCHMARK(BM_PeakSearchPerSearch)->Arg(20000)->Unit(benchmark::kMicrosecond);
+
+void BM_PeakSearchEvaluation(benchmark::State& state) {
+  const SeedRun run(state, "torsion");
+  const SearchStarts st = topStarts(run);
+  const PeakSearch search(run.m, *seedSpec().workspace, nullptr, nullptr);
+  long n = 0;
+  for (auto _ : state)
+    for (std::size_t k = 0; k < st.targets.size(); ++k) {
+      const SearchEvaluation e = search.evaluate(st.targets[k], st.starts[k]);
+      benchmark::DoNotOptimize(e.value);
+      ++n;
+    }
+  state.SetItemsProcessed(n);
+}
+BENCHMARK(BM_PeakSearchEvaluation)->Arg(20000)->Unit(benchmark::kMicrosecond);
 
 #define CP_OPT_BENCH(name, strategy)                                                                                           \
   BENCHMARK_CAPTURE(BM_Optimise, name, strategy, true)->Arg(20000)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1); \
