@@ -1061,7 +1061,10 @@ TEST(Optimiser, TorsionDeflectionMarginUsesEachLegsOwnSpring) {
   // Exact: over the crank-angle range the optimiser holds (its ends are limit points), leg by leg.
   const double D = 150.0 * M_PI / 180;
   double winding = 1e300, unwinding = 1e300;
+  // A leg without a spring (k = 0) has no deflection to hold: the margin leaves it out.
+  auto sprung = [&](int i) { return r.params.torsion[static_cast<std::size_t>(i)].stiffness_Nm_per_rad > 0; };
   for (int i = 0; i < 6; ++i) {
+    if (!sprung(i)) continue;
     const double th0 = r.params.torsion[static_cast<std::size_t>(i)].neutral_angle_rad;
     const auto [lo, hi] = ctx.thetaRange()[static_cast<std::size_t>(i)];
     winding = std::min(winding, D - (hi - th0));
@@ -1075,6 +1078,7 @@ TEST(Optimiser, TorsionDeflectionMarginUsesEachLegsOwnSpring) {
   double fresh_winding = 1e300, fresh_unwinding = 1e300;
   for (const auto& smp : fresh.samples)
     for (int i = 0; i < 6; ++i) {
+      if (!sprung(i)) continue;
       const double dev = smp.theta_rad(i) - r.params.torsion[static_cast<std::size_t>(i)].neutral_angle_rad;
       fresh_winding = std::min(fresh_winding, D - dev);
       fresh_unwinding = std::min(fresh_unwinding, D + dev);

@@ -8,3 +8,8 @@ add_library(cp_optimisation layout.cpp rows.cpp exchange.cpp convex.cpp peak_sea
 add_library(counterpoise::optimisation ALIAS cp_optimisation)
 target_include_directories(cp_optimisation PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(cp_optimisation PUBLIC cp_workspace cp_compensation PRIVATE PkgConfig::IPOPT PkgConfig::CLP)
+# gcc's whole-unit inlining budget (inline-unit-growth, 40 % of the unit) runs out in these two
+# units of automatic-differentiation code and leaves Eigen's fixed-size kernels as calls: the peak
+# search's evaluation ran 1.4 to 2 times slower for it (bench_optimise, docs/performance.md).
+set_source_files_properties(peak_search.cpp rows.cpp PROPERTIES COMPILE_OPTIONS
+  "$<$<CXX_COMPILER_ID:GNU>:--param=inline-unit-growth=400;--param=large-function-growth=400>")

@@ -34,30 +34,42 @@ struct QpResult {
   std::array<bool, kMaxRows> active{};
 };
 
+// Fixed-size throughout: the working set's k rows are the first k columns of a 6 x 6 matrix whose
+// other columns are zero, and the reduced systems are padded with identity rows, so no step
+// allocates or sizes a matrix at run time.
 QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMaxRows>& a, const std::array<double, kMaxRows>& b) {
   QpResult out;
-  std::vector<int> W;
-  W.reserve(6);
+  std::array<int, 6> W{};
+  int k = 0;
   Vec6& d = out.d;
   for (int it = 0; it < 200; ++it) {
-    const int k = static_cast<int>(W.size());
-    Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> At(6, k);
+    Mat6 At = Mat6::Zero();
     for (int j = 0; j < k; ++j) At.col(j) = a[static_cast<std::size_t>(W[static_cast<std::size_t>(j)])];
     const Vec6 gd = g + H * d;
     Vec6 p = Vec6::Zero();
-    Eigen::HouseholderQR<Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>> qr(At);
+    const Eigen::HouseholderQR<Mat6> qr(At);
     const Mat6 Q = qr.householderQ();
     if (k < 6) {
-      const Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> Z = Q.rightCols(6 - k);
-      const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> Hz = Z.transpose() * H * Z;
+      // Null-space step: Z = Q's last 6 - k columns; the first k coordinates are padding.
+      Mat6 Z = Q;
+      Z.leftCols(k).setZero();
+      Mat6 Hz = Z.transpose() * H * Z;
+      for (int j = 0; j < k; ++j) Hz(j, j) = 1;
       p = -Z * Hz.ldlt().solve(Z.transpose() * gd);
     }
     if (p.norm() <= 1e-13 * (1 + d.norm())) {
-      // Multipliers: A_W^T lambda = gd (least squares through the QR).
-      Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> lam(k);
+      // Multipliers: A_W^T lambda = gd (least squares through the QR, R padded with identity).
+      Vec6 lam = Vec6::Zero();
       if (k > 0) {
-        const Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> qtg = (Q.transpose() * gd).head(k);
-        lam = qr.matrixQR().topLeftCorner(k, k).triangularView<Eigen::Upper>().solve(qtg);
+        Mat6 R = qr.matrixQR().triangularView<Eigen::Upper>();
+        Vec6 qtg = Q.transpose() * gd;
+        for (int j = k; j < 6; ++j) {
+          R.row(j).setZero();
+          R.col(j).setZero();
+          R(j, j) = 1;
+          qtg(j) = 0;
+        }
+        lam = R.triangularView<Eigen::Upper>().solve(qtg);
       }
       int worst = -1;
       double wl = -1e-12;
@@ -73,13 +85,14 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
         }
         return out;
       }
-      W.erase(W.begin() + worst);
+      for (int j = worst; j + 1 < k; ++j) W[static_cast<std::size_t>(j)] = W[static_cast<std::size_t>(j + 1)];
+      --k;
       continue;
     }
     double alpha = 1.0;
     int block = -1;
     for (int j = 0; j < m; ++j) {
-      if (std::find(W.begin(), W.end(), j) != W.end()) continue;
+      if (std::find(W.begin(), W.begin() + k, j) != W.begin() + k) continue;
       const double ap = a[static_cast<std::size_t>(j)].dot(p);
       if (ap < -1e-15) {
         const double aj = (b[static_cast<std::size_t>(j)] - a[static_cast<std::size_t>(j)].dot(d)) / ap;
@@ -92,11 +105,10 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
     d += alpha * p;
     if (block >= 0) {
       // Keep the working set independent (a dependent row is implied by the others).
-      Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6> At2(6, k + 1);
-      At2.leftCols(k) = At;
-      At2.col(k) = a[static_cast<std::size_t>(block)];
-      if (k < 6 && Eigen::FullPivHouseholderQR<Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>>(At2).rank() == k + 1)
-        W.push_back(block);
+      Mat6 At2 = At;
+      if (k < 6) At2.col(k) = a[static_cast<std::size_t>(block)];
+      if (k < 6 && Eigen::FullPivHouseholderQR<Mat6>(At2).rank() == k + 1)
+        W[static_cast<std::size_t>(k++)] = block;
       else if (alpha == 0.0)
         break;  // degenerate: stop at a feasible point
     }
@@ -276,16 +288,24 @@ SearchEvaluation PeakSearch::evaluate(const SearchTarget& target, const Vec6& c)
       const Vec6 lam0 = lu.solve(W0);
       const int i = target.leg;
       const LegDataT<AD>& L = legs[static_cast<std::size_t>(i)];
-      Vec6 dlam_i;
-      for (int d = 0; d < 6; ++d) {
-        Mat6 dA;
-        Vec6 dW;
-        for (int r = 0; r < 6; ++r) {
-          dW(r) = W(r).derivatives().size() == 6 ? W(r).derivatives()(d) : 0.0;
-          for (int k = 0; k < 6; ++k) dA(r, k) = Jx(k, r).derivatives().size() == 6 ? Jx(k, r).derivatives()(d) : 0.0;
+      // Adjoint: d lambda_i = v . (dW - dJ_x^T lambda0) with J_x v = e_i, one solve for all six
+      // directions (plain loops: AD arithmetic here was slower than the six solves it replaces).
+      const Vec6 v = lu.transpose().solve(Vec6::Unit(i));
+      double dl[6] = {0, 0, 0, 0, 0, 0};
+      for (int r = 0; r < 6; ++r) {
+        const double vr = v(r);
+        if (W(r).derivatives().size() == 6) {
+          const double* dw = W(r).derivatives().data();
+          for (int d = 0; d < 6; ++d) dl[d] += vr * dw[d];
         }
-        dlam_i(d) = lu.solve(dW - dA * lam0)(i);
+        for (int k = 0; k < 6; ++k) {
+          if (Jx(k, r).derivatives().size() != 6) continue;
+          const double c = vr * lam0(k);
+          const double* dj = Jx(k, r).derivatives().data();
+          for (int d = 0; d < 6; ++d) dl[d] -= c * dj[d];
+        }
       }
+      const Vec6 dlam_i = Eigen::Map<const Vec6>(dl);
       const AD lam_i(lam0(i), dlam_i);
       const AD Jt = l * L.r_B.dot(L.de_B);
       f = -m_.tip_lump_kg * l * L.de_B.dot(m_.g_B.cast<AD>()) - Jt * lam_i;
@@ -324,6 +344,7 @@ SearchResult PeakSearch::maximise(const SearchTarget& target, const Vec6& start)
   double delta = 0.05;
   Mat6 B = Mat6::Identity() * std::max(1e-12, gphi.norm() / 0.05);
   std::vector<Vec6> accepted{c};
+  bool rescaled = false;
   for (int it = 0; it < 100; ++it) {
     ++res.iterations;
     // The QP: linearised constraints, the limits and the trust region as rows.
@@ -361,27 +382,30 @@ SearchResult PeakSearch::maximise(const SearchTarget& target, const Vec6& start)
       Vec6 cs = ct;
       SearchEvaluation Es = Et;
       for (int pass = 0; pass < 3 && Es.reachable && !fixed; ++pass) {
-        std::vector<std::pair<double, int>> rows;
+        std::array<std::pair<double, int>, kMaxRows> cand;
+        std::size_t nc = 0;
         for (int j = 0; j < Es.constraints; ++j)
           if ((j < nonlinear && qp.active[static_cast<std::size_t>(j)]) || Es.g[static_cast<std::size_t>(j)] < 0)
-            rows.push_back({Es.g[static_cast<std::size_t>(j)], j});
-        if (rows.empty()) break;
-        std::sort(rows.begin(), rows.end());
-        if (rows.size() > 6) rows.resize(6);
+            cand[nc++] = {Es.g[static_cast<std::size_t>(j)], j};
+        if (nc == 0) break;
+        // The six most violated (pairs order ties by index, so the choice is a full sort's).
+        const std::size_t nrows = std::min<std::size_t>(nc, 6);
+        std::partial_sort(cand.begin(), cand.begin() + static_cast<std::ptrdiff_t>(nrows), cand.begin() + static_cast<std::ptrdiff_t>(nc));
         // Coordinates on a face of the limit box stay there: the correction moves only the others
         // (a least-norm step through a face would leave the box).
         Vec6 free = Vec6::Ones();
         for (int k = 0; k < 6; ++k)
           if (cs(k) <= lo_(k) + 1e-12 * s(k) || cs(k) >= hi_(k) - 1e-12 * s(k)) free(k) = 0;
-        Eigen::Matrix<double, Eigen::Dynamic, 6, 0, 6, 6> Aa(static_cast<int>(rows.size()), 6);
-        Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1> r(Aa.rows());
-        for (int q = 0; q < Aa.rows(); ++q) {
-          const std::size_t j = static_cast<std::size_t>(rows[static_cast<std::size_t>(q)].second);
-          Aa.row(q) = Es.dg[j].cwiseProduct(s).cwiseProduct(free).transpose();
+        // Rows beyond the chosen ones are zero: the least-norm solution leaves them out.
+        Mat6 Aa = Mat6::Zero();
+        Vec6 r = Vec6::Zero();
+        for (std::size_t q = 0; q < nrows; ++q) {
+          const std::size_t j = static_cast<std::size_t>(cand[q].second);
+          Aa.row(static_cast<int>(q)) = Es.dg[j].cwiseProduct(s).cwiseProduct(free).transpose();
           // Active rows return to zero; violated inactive ones too (the least correction).
-          r(q) = Es.g[j];
+          r(static_cast<int>(q)) = Es.g[j];
         }
-        const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6> AAt = Aa * Aa.transpose();
+        const Mat6 AAt = Aa * Aa.transpose();
         const Vec6 dsoc = -Aa.transpose() * AAt.completeOrthogonalDecomposition().solve(r);
         cs = (cs + dsoc.cwiseProduct(s)).cwiseMax(lo_).cwiseMin(hi_);
         Es = evaluate(target, cs);
@@ -413,6 +437,12 @@ SearchResult PeakSearch::maximise(const SearchTarget& target, const Vec6& start)
       }
     const Vec6 step = (ct - c).cwiseQuotient(s);
     Vec6 y = gl_new - gl_old;
+    if (!rescaled) {
+      // Before the first update, B0 = (y.y / s.y) I (Shanno and Phua; Nocedal and Wright eq. 6.20).
+      const double sy0 = step.dot(y);
+      if (sy0 > 1e-300) B = Mat6::Identity() * (y.squaredNorm() / sy0);
+      rescaled = true;
+    }
     const Vec6 Bs = B * step;
     const double sBs = step.dot(Bs), sy = step.dot(y);
     if (sBs > 0) {
