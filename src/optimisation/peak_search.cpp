@@ -300,9 +300,9 @@ SearchEvaluation PeakSearch::evaluate(const SearchTarget& target, const Vec6& c)
         }
         for (int k = 0; k < 6; ++k) {
           if (Jx(k, r).derivatives().size() != 6) continue;
-          const double c = vr * lam0(k);
+          const double w_rk = vr * lam0(k);
           const double* dj = Jx(k, r).derivatives().data();
-          for (int d = 0; d < 6; ++d) dl[d] -= c * dj[d];
+          for (int d = 0; d < 6; ++d) dl[d] -= w_rk * dj[d];
         }
       }
       const Vec6 dlam_i = Eigen::Map<const Vec6>(dl);
@@ -439,8 +439,9 @@ SearchResult PeakSearch::maximise(const SearchTarget& target, const Vec6& start)
     Vec6 y = gl_new - gl_old;
     if (!rescaled) {
       // Before the first update, B0 = (y.y / s.y) I (Shanno and Phua; Nocedal and Wright eq. 6.20).
+      // Only with clear positive curvature: a tiny s.y would make B huge and stall the steps.
       const double sy0 = step.dot(y);
-      if (sy0 > 1e-300) B = Mat6::Identity() * (y.squaredNorm() / sy0);
+      if (sy0 > 1e-8 * step.norm() * y.norm()) B = Mat6::Identity() * (y.squaredNorm() / sy0);
       rescaled = true;
     }
     const Vec6 Bs = B * step;
