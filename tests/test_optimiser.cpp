@@ -1221,16 +1221,12 @@ TEST(OptimiserLimits, RelaxedBoundMatchesAFreshOptimisationOfTheRelaxedDesign) {
   EXPECT_NEAR(depth->relaxed_worst_case_Nm, rr.peak_training_Nm, 1e-7 * rr.peak_training_Nm);
 }
 
-TEST(OptimiserLimits, BoundMultiplierIsTheSlopeOfTheWorstCase) {
-  // For a small relaxation the re-solved change is the multiplier's first-order one (Nocedal &
-  // Wright, Sec. 12.8); the second-order remainder shrinks with the step (about 0.9 x the step,
-  // relative, on the seed).
-  const Case c(seedJson());
-  const OptimiseResult r = c.run("central");
-  ASSERT_TRUE(r.summary.IsSolutionUsable());
+// activeBoundLimits at an optimiser result r of c (--search none: the training samples are the
+// working pool), each bound relaxed by `fraction`.
+std::vector<BoundLimit> limitsAt(const Case& c, const std::string& strategy, const OptimiseResult& r, double fraction) {
   Strategy s;
   std::string err;
-  ASSERT_TRUE(parseStrategy("central", s, err));
+  EXPECT_TRUE(parseStrategy(strategy, s, err)) << err;
   const CompensationModel model(c.platform, c.spec, s);
   const ParameterLayout layout(model);
   SamplePool pool(c.platform, true);
@@ -1239,12 +1235,24 @@ TEST(OptimiserLimits, BoundMultiplierIsTheSlopeOfTheWorstCase) {
   o.search = false;
   OptimiseContext ctx(c.platform, c.spec, c.samples, c.sampling, o);
   ctx.prepare();
-  const ThetaPoints theta = spreadThetaPoints(ctx.thetaRange(), 0);
+  // The crank-angle points of the spring limits' rows, as the optimiser spreads them.
+  const bool theta_rows = model.extension() || (model.torsion() && (model.torsion()->max_deflection_rad || model.torsion()->max_torque_Nm));
+  const ThetaPoints theta = spreadThetaPoints(ctx.thetaRange(), theta_rows ? 257 : 0);
   double ts = 0;
   for (std::size_t k = 0; k < c.samples.torque_Nm.size(); ++k) ts = std::max(ts, c.samples.torque_Nm[k].cwiseAbs().maxCoeff());
   const RowScales scales{ts, c.platform.crank_length_m};
+  return activeBoundLimits(c.platform, c.spec, s, pool, theta, scales, ExchangeOptions{}, layout.pack(r.params), fraction);
+}
+
+TEST(OptimiserLimits, BoundMultiplierIsTheSlopeOfTheWorstCase) {
+  // For a small relaxation the re-solved change is the multiplier's first-order one (Nocedal &
+  // Wright, Sec. 12.8); the second-order remainder shrinks with the step (about 0.9 x the step,
+  // relative, on the seed).
+  const Case c(seedJson());
+  const OptimiseResult r = c.run("central");
+  ASSERT_TRUE(r.summary.IsSolutionUsable());
   for (double fraction : {1e-3, 1e-4}) {
-    const std::vector<BoundLimit> limits = activeBoundLimits(c.platform, c.spec, s, pool, theta, scales, ExchangeOptions{}, layout.pack(r.params), fraction);
+    const std::vector<BoundLimit> limits = limitsAt(c, "central", r, fraction);
     bool seen = false;
     for (const BoundLimit& l : limits) {
       ASSERT_TRUE(l.solved) << l.status;
@@ -1253,6 +1261,74 @@ TEST(OptimiserLimits, BoundMultiplierIsTheSlopeOfTheWorstCase) {
       seen = seen || std::string(l.field->key) == "anchor_depth";
     }
     EXPECT_TRUE(seen);
+  }
+}
+
+// The convex strategies' limits come from the LP (convex.hpp): global re-solves, and the first-order
+// estimate from the LP's multipliers by the envelope theorem. Each case narrows the seed's bounds
+// so that they bind: a torsion spring's rate and neutral angle (a column bound and a row the
+// bounds set), a counterweight's mass and arm (the disc's radius m r, through its arc cuts), a
+// fixed-geometry extension spring's initial tension and free length (a column and a row).
+struct ConvexLimitCase {
+  const char* strategy;
+  json design;
+};
+
+std::vector<ConvexLimitCase> convexLimitCases() {
+  json j = seedJson();
+  j["compensation"]["torsion_spring"] = {{"stiffness_Nm_per_rad", {0.0, 0.005}}, {"neutral_angle", {-90.0, 120.0}}};
+  j["compensation"]["counterweight"]["mass_kg"] = {0.0, 0.03};
+  json e = j;
+  e["compensation"]["extension_spring"] = {{"stiffness_N_per_m", {0.0, 40.0}}, {"free_length", {5.0, 15.0}},
+                                           {"initial_tension_N", {0.0, 0.1}}, {"anchor_u", 10.0},
+                                           {"anchor_w", 60.0}, {"attach_radius", 30.0},
+                                           {"attach_angle", 20.0}, {"max_extension", 500.0}};
+  return {{"torsion", j}, {"counterweight", j}, {"torsion+counterweight", j}, {"extension", e}};
+}
+
+TEST(OptimiserLimits, ConvexRelaxedBoundMatchesAFreshOptimisationOfTheRelaxedDesign) {
+  for (const ConvexLimitCase& cc : convexLimitCases()) {
+    const Case c(cc.design);
+    const OptimiseResult r = c.run(cc.strategy);
+    ASSERT_TRUE(r.summary.IsSolutionUsable()) << cc.strategy << ": " << r.summary.message;
+    ASSERT_EQ(r.summary.solver_status, "Clp_optimal") << cc.strategy;
+    ASSERT_GE(r.bound_limits.size(), 2u) << cc.strategy;
+    for (const BoundLimit& l : r.bound_limits) {
+      ASSERT_TRUE(l.solved) << cc.strategy << " " << l.field->key << ": " << l.status;
+      // The base LP is the optimiser's own optimum (the same pool with --search none).
+      EXPECT_NEAR(l.worst_case_Nm, r.peak_training_Nm, 1e-9 * r.peak_training_Nm) << cc.strategy << " " << l.field->key;
+      json relaxed = cc.design;
+      const std::string element = elementKey(l.element);
+      const double s = l.field->file_unit == 'L' ? 1e-3 : l.field->file_unit == 'A' ? M_PI / 180 : 1.0;  // the seed's mm and deg
+      relaxed["compensation"][element][l.field->key][l.upper ? 1 : 0] = l.relaxed / s;
+      const OptimiseResult rr = Case(relaxed).run(cc.strategy);
+      ASSERT_TRUE(rr.summary.IsSolutionUsable()) << cc.strategy << " " << l.field->key;
+      EXPECT_NEAR(l.relaxed_worst_case_Nm, rr.peak_training_Nm, 1e-9 * rr.peak_training_Nm) << cc.strategy << " " << l.field->key;
+    }
+  }
+}
+
+TEST(OptimiserLimits, ConvexBoundMultiplierIsTheSlopeOfTheLinearProgramsWorstCase) {
+  // For small relaxations the LP's re-solved change equals its multipliers' first-order one: to
+  // round-off where the optimal value is linear in the bound, and within a remainder that shrinks
+  // with the step where the disc's arc bends it.
+  for (const ConvexLimitCase& cc : convexLimitCases()) {
+    const Case c(cc.design);
+    const OptimiseResult r = c.run(cc.strategy);
+    ASSERT_TRUE(r.summary.IsSolutionUsable()) << cc.strategy;
+    int binding = 0;
+    for (double fraction : {1e-3, 1e-4}) {
+      const std::vector<BoundLimit> limits = limitsAt(c, cc.strategy, r, fraction);
+      ASSERT_FALSE(limits.empty()) << cc.strategy;
+      for (const BoundLimit& l : limits) {
+        ASSERT_TRUE(l.solved) << l.status;
+        EXPECT_LE(l.multiplier_change_percent, 1e-12) << cc.strategy << " " << l.field->key;
+        EXPECT_NEAR(l.change_percent, l.multiplier_change_percent, 2 * fraction * std::abs(l.multiplier_change_percent) + 1e-9)
+            << cc.strategy << " " << l.field->key << " step " << fraction;
+        if (l.multiplier_change_percent < -1e-6) ++binding;
+      }
+    }
+    EXPECT_GT(binding, 0) << cc.strategy << ": no bound with an effect, the case tests nothing";
   }
 }
 

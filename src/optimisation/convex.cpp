@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "counterpoise/design/interrupt.hpp"
 
@@ -61,33 +62,59 @@ bool hasConvexForm(const CompensationModel& m, const ExchangeOptions& o, std::st
   return true;
 }
 
-ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const ExchangeOptions& o) {
-  ExchangeResult res;
-  const CompensationModel& model = e.model();
-  const ParameterLayout& L = e.layout();
-  const double Ts = e.scales().torque_Nm;
+namespace {
 
-  // Columns: t / Ts; torsion (a, b); counterweight (A, B); central (P, K); extension spring of
-  // fixed geometry (T0, k, q) with q = k l0: tension T0 + k l - q, so tau = (T0 + k l - q) dl/dtheta.
+// The LP's columns and the part of its data the element bounds set: column bounds and the rows
+// that bound one coordinate by another, with the sector's first arc cuts among them. An arc cut
+// approximates the disc |(A, B)| <= m_hi r_hi: its tangent angle is not a bound's (RowTag).
+struct LpRow {
+  std::vector<int> idx;
+  std::vector<double> val;
+  double lo;
+};
+
+// What an LP row is, for the optimal value's sensitivity to the bounds: a working row (no bound
+// in it), one of BoundData's fixed rows, or an arc cut of a counterweight's column block.
+struct RowTag {
+  int fixed = -1;  // index into BoundData::fixed_rows
+  int arc_block = -1;
+  double arc_phi = 0;
+};
+
+struct BoundData {
   Columns cols;
+  std::vector<double> clo, chi;
+  std::vector<LpRow> fixed_rows;
+  std::vector<RowTag> tags;  // parallel to fixed_rows
+};
+
+double counterweightRhoMax(const ElementBlock& b) { return b.bounds[0].hi * b.bounds[1].hi; }
+
+// An arc cut, tangent to the disc |(A, B)| <= rho_max at angle phi: (A cos phi + B sin phi) / rho_max <= 1.
+LpRow arcCut(const Columns::Block& cb, double phi) {
+  const double lim = counterweightRhoMax(*cb.blk);
+  return LpRow{{cb.c0, cb.c0 + 1}, {-std::cos(phi) / lim, -std::sin(phi) / lim}, -1.0};
+}
+
+BoundData boundData(const ParameterLayout& L, double Ls) {
+  BoundData d;
+  Columns& cols = d.cols;
   for (const ElementBlock& b : L.blocks()) {
     Columns::Block cb{&b, cols.n};
     cols.n += b.kind == ElementKind::Extension ? 3 : 2;
     cols.blocks.push_back(cb);
   }
-  const double Ls = e.scales().length_m;
-  const double max_extension_m = model.extension() ? model.extension()->max_extension_m : 0.0;
-  std::vector<double> clo(static_cast<std::size_t>(cols.n), -COIN_DBL_MAX), chi(static_cast<std::size_t>(cols.n), COIN_DBL_MAX),
-      obj(static_cast<std::size_t>(cols.n), 0.0);
-  clo[0] = 0;
-  obj[0] = 1;
-  struct LpRow {
-    std::vector<int> idx;
-    std::vector<double> val;
-    double lo;
+  d.clo.assign(static_cast<std::size_t>(cols.n), -COIN_DBL_MAX);
+  d.chi.assign(static_cast<std::size_t>(cols.n), COIN_DBL_MAX);
+  d.clo[0] = 0;
+  std::vector<double>& clo = d.clo;
+  std::vector<double>& chi = d.chi;
+  auto boundRow = [&](LpRow r) {
+    d.tags.push_back({static_cast<int>(d.fixed_rows.size())});
+    d.fixed_rows.push_back(std::move(r));
   };
-  std::vector<LpRow> fixed_rows;
-  for (const auto& cb : cols.blocks) {
+  for (std::size_t q = 0; q < cols.blocks.size(); ++q) {
+    const Columns::Block& cb = cols.blocks[q];
     const ElementBlock& b = *cb.blk;
     const std::size_t a = static_cast<std::size_t>(cb.c0), bb = a + 1;
     if (b.kind == ElementKind::Torsion) {
@@ -95,19 +122,21 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
       clo[a] = k.lo;
       chi[a] = k.hi;
       // a theta0_lo <= b <= a theta0_hi.
-      fixed_rows.push_back({{static_cast<int>(bb), static_cast<int>(a)}, {1.0, -th0.lo}, 0.0});
-      fixed_rows.push_back({{static_cast<int>(a), static_cast<int>(bb)}, {th0.hi, -1.0}, 0.0});
+      boundRow({{static_cast<int>(bb), static_cast<int>(a)}, {1.0, -th0.lo}, 0.0});
+      boundRow({{static_cast<int>(a), static_cast<int>(bb)}, {th0.hi, -1.0}, 0.0});
     } else if (b.kind == ElementKind::Counterweight) {
       const Bound mb = b.bounds[0], rb = b.bounds[1], gb = b.bounds[2];
       const double rho_max = mb.hi * rb.hi;
       clo[a] = clo[bb] = -rho_max;
       chi[a] = chi[bb] = rho_max;
       // The sector's edges: cross(e_lo, (A, B)) >= 0 and cross((A, B), e_hi) >= 0.
-      fixed_rows.push_back({{static_cast<int>(a), static_cast<int>(bb)}, {-std::sin(gb.lo), std::cos(gb.lo)}, 0.0});
-      fixed_rows.push_back({{static_cast<int>(a), static_cast<int>(bb)}, {std::sin(gb.hi), -std::cos(gb.hi)}, 0.0});
+      boundRow({{static_cast<int>(a), static_cast<int>(bb)}, {-std::sin(gb.lo), std::cos(gb.lo)}, 0.0});
+      boundRow({{static_cast<int>(a), static_cast<int>(bb)}, {std::sin(gb.hi), -std::cos(gb.hi)}, 0.0});
       // The arc: tangent cuts at both edges and the middle to start with.
-      for (double phi : {gb.lo, 0.5 * (gb.lo + gb.hi), gb.hi})
-        fixed_rows.push_back({{static_cast<int>(a), static_cast<int>(bb)}, {-std::cos(phi) / rho_max, -std::sin(phi) / rho_max}, -1.0});
+      for (double phi : {gb.lo, 0.5 * (gb.lo + gb.hi), gb.hi}) {
+        d.tags.push_back({-1, static_cast<int>(q), phi});
+        d.fixed_rows.push_back(arcCut(cb, phi));
+      }
     } else if (onPlatform(b.kind)) {
       clo[a] = b.bounds[0].lo;
       chi[a] = b.bounds[0].hi;
@@ -116,18 +145,40 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
     } else if (b.kind == ElementKind::Extension) {
       // Fields: k (0), l0 (1), T0 (2). Columns T0, k, q.
       const Bound k = b.bounds[0], l0 = b.bounds[1], t0 = b.bounds[2];
-      const std::size_t q = a + 2;
+      const std::size_t qc = a + 2;
       clo[a] = t0.lo;
       chi[a] = t0.hi;
       clo[bb] = k.lo;
       chi[bb] = k.hi;
-      clo[q] = std::min({0.0, k.lo * l0.lo, k.hi * l0.lo});
-      chi[q] = std::max({0.0, k.hi * l0.hi, k.lo * l0.hi});
+      clo[qc] = std::min({0.0, k.lo * l0.lo, k.hi * l0.lo});
+      chi[qc] = std::max({0.0, k.hi * l0.hi, k.lo * l0.hi});
       // k l0_lo <= q <= k l0_hi (rows of order one in length units).
-      fixed_rows.push_back({{static_cast<int>(q), static_cast<int>(bb)}, {1.0 / Ls, -l0.lo / Ls}, 0.0});
-      fixed_rows.push_back({{static_cast<int>(bb), static_cast<int>(q)}, {l0.hi / Ls, -1.0 / Ls}, 0.0});
+      boundRow({{static_cast<int>(qc), static_cast<int>(bb)}, {1.0 / Ls, -l0.lo / Ls}, 0.0});
+      boundRow({{static_cast<int>(bb), static_cast<int>(qc)}, {l0.hi / Ls, -1.0 / Ls}, 0.0});
     }
   }
+  return d;
+}
+
+
+}  // namespace
+
+ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const ExchangeOptions& o, ConvexDuals* duals) {
+  ExchangeResult res;
+  const CompensationModel& model = e.model();
+  const ParameterLayout& L = e.layout();
+  const double Ts = e.scales().torque_Nm;
+
+  // Columns: t / Ts; torsion (a, b); counterweight (A, B); central (P, K); extension spring of
+  // fixed geometry (T0, k, q) with q = k l0: tension T0 + k l - q, so tau = (T0 + k l - q) dl/dtheta.
+  const double Ls = e.scales().length_m;
+  BoundData bd = boundData(L, Ls);
+  const Columns& cols = bd.cols;
+  std::vector<double>& clo = bd.clo;
+  std::vector<double>& chi = bd.chi;
+  std::vector<double> obj(static_cast<std::size_t>(cols.n), 0.0);
+  obj[0] = 1;
+  const double max_extension_m = model.extension() ? model.extension()->max_extension_m : 0.0;
   // Physical parameters from the columns (geometry of a fixed central spring at its value).
   const std::vector<double> xmid = L.pack(model.neutral());
   auto physical = [&](const double* c) {
@@ -285,8 +336,11 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
     std::vector<CoinBigIndex> start(static_cast<std::size_t>(cols.n) + 1, 0);
     lp.loadProblem(cols.n, 0, start.data(), nullptr, nullptr, clo.data(), chi.data(), obj.data(), nullptr, nullptr);
   }
-  auto addRows = [&](const std::vector<LpRow>& rows) {
+  // Each LP row's tag (a working row's is the default), for the bounds' sensitivity.
+  std::vector<RowTag> lp_tags;
+  auto addRows = [&](const std::vector<LpRow>& rows, const std::vector<RowTag>* tags) {
     if (rows.empty()) return;
+    for (std::size_t k = 0; k < rows.size(); ++k) lp_tags.push_back(tags ? (*tags)[k] : RowTag{});
     std::vector<double> lo, hi, val;
     std::vector<CoinBigIndex> starts{0};
     std::vector<int> idx;
@@ -299,7 +353,7 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
     }
     lp.addRows(static_cast<int>(rows.size()), lo.data(), hi.data(), starts.data(), idx.data(), val.data());
   };
-  addRows(fixed_rows);
+  addRows(bd.fixed_rows, &bd.tags);
   auto addWorking = [&](const std::vector<Row>& rows, std::string* problem) {
     std::vector<LpRow> out;
     LpRow lr;
@@ -311,7 +365,7 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
       }
       out.push_back(lr);
     }
-    addRows(out);
+    addRows(out, nullptr);
   };
   std::string problem;
   addWorking(ws.rows, &problem);
@@ -342,17 +396,20 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
     const double* c = cv.data();
     // The arc first: a cut where (A, B) leaves it.
     std::vector<LpRow> cuts;
-    for (const auto& cb : cols.blocks) {
+    std::vector<RowTag> cut_tags;
+    for (std::size_t q = 0; q < cols.blocks.size(); ++q) {
+      const Columns::Block& cb = cols.blocks[q];
       if (cb.blk->kind != ElementKind::Counterweight) continue;
       const double A = c[cb.c0], B = c[cb.c0 + 1], rho = std::hypot(A, B);
       const double lim = cb.blk->bounds[0].hi * cb.blk->bounds[1].hi;
       if (rho > lim * (1 + 1e-10) + 1e-300) {
         const double phi = std::atan2(B, A);
-        cuts.push_back({{cb.c0, cb.c0 + 1}, {-std::cos(phi) / lim, -std::sin(phi) / lim}, -1.0});
+        cuts.push_back(arcCut(cb, phi));
+        cut_tags.push_back({-1, static_cast<int>(q), phi});
       }
     }
     if (!cuts.empty()) {
-      addRows(cuts);
+      addRows(cuts, &cut_tags);
       continue;
     }
     res.x = physical(c);
@@ -368,7 +425,27 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
         return res;
       }
     const auto viol = scanViolations(e, res.x.data(), t, o.tol, add, o.threads);
-    if (viol.empty()) return res;
+    if (viol.empty()) {
+      if (duals) {
+        // Row duals are those of the rows as written (column scaling leaves them alone); a
+        // scaled column's reduced cost is sigma times the unscaled one.
+        duals->columns = cv;
+        duals->reduced_costs.assign(static_cast<std::size_t>(cols.n), 0.0);
+        for (int j = 0; j < cols.n; ++j)
+          duals->reduced_costs[static_cast<std::size_t>(j)] = lp.dualColumnSolution()[j] / sigma[static_cast<std::size_t>(j)];
+        const int m = lp.numberRows();
+        duals->row_duals.assign(lp.dualRowSolution(), lp.dualRowSolution() + m);
+        duals->row_fixed.resize(static_cast<std::size_t>(m));
+        duals->row_arc_block.resize(static_cast<std::size_t>(m));
+        duals->row_arc_phi.resize(static_cast<std::size_t>(m));
+        for (std::size_t k = 0; k < static_cast<std::size_t>(m); ++k) {
+          duals->row_fixed[k] = lp_tags[k].fixed;
+          duals->row_arc_block[k] = lp_tags[k].arc_block;
+          duals->row_arc_phi[k] = lp_tags[k].arc_phi;
+        }
+      }
+      return res;
+    }
     std::vector<Row> fresh;
     for (const auto& [v, r] : viol)
       if (ws.add(r)) fresh.push_back(r);
@@ -388,6 +465,41 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
   res.status = ExchangeStatus::DidNotConverge;
   res.message = "no convergence of the linear program's exchange";
   return res;
+}
+
+double convexBoundSlope(const ParameterLayout& from, const ParameterLayout& to, double length_scale_m, const ConvexDuals& d,
+                        double h) {
+  const BoundData a = boundData(from, length_scale_m), b = boundData(to, length_scale_m);
+  if (a.cols.n != b.cols.n || a.fixed_rows.size() != b.fixed_rows.size() || static_cast<int>(d.columns.size()) != a.cols.n)
+    throw std::logic_error("convexBoundSlope: the two layouts differ in more than a bound");
+  const double* x = d.columns.data();
+  // The envelope theorem: d(t/Ts)/dp = sum_i y_i d(lo_i - A_i x)/dp + sum_j d_j d(bound_j)/dp at
+  // the optimum (x, y, d) (Nocedal and Wright, Numerical Optimization, 2nd ed., sec. 12.8),
+  // by the change of the bound-set data from one layout to the other.
+  auto rowGap = [&](const LpRow& r) {
+    double g = r.lo;
+    for (std::size_t k = 0; k < r.idx.size(); ++k) g -= r.val[k] * x[r.idx[k]];
+    return g;
+  };
+  double dG = 0;
+  for (std::size_t i = 0; i < d.row_duals.size(); ++i) {
+    const double y = d.row_duals[i];
+    if (y == 0) continue;
+    if (d.row_fixed[i] >= 0) {
+      const std::size_t k = static_cast<std::size_t>(d.row_fixed[i]);
+      dG += y * (rowGap(b.fixed_rows[k]) - rowGap(a.fixed_rows[k]));
+    } else if (d.row_arc_block[i] >= 0) {
+      const std::size_t q = static_cast<std::size_t>(d.row_arc_block[i]);
+      dG += y * (rowGap(arcCut(b.cols.blocks[q], d.row_arc_phi[i])) - rowGap(arcCut(a.cols.blocks[q], d.row_arc_phi[i])));
+    }
+  }
+  for (std::size_t j = 0; j < d.reduced_costs.size(); ++j) {
+    const double dj = d.reduced_costs[j];
+    if (dj == 0) continue;
+    const double ba = dj > 0 ? a.clo[j] : a.chi[j], bb = dj > 0 ? b.clo[j] : b.chi[j];
+    if (std::abs(ba) < COIN_DBL_MAX / 2 && std::abs(bb) < COIN_DBL_MAX / 2) dG += dj * (bb - ba);
+  }
+  return dG / h;
 }
 
 }  // namespace counterpoise

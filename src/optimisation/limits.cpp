@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "counterpoise/design/interrupt.hpp"
+#include "counterpoise/optimisation/convex.hpp"
 
 namespace counterpoise {
 
@@ -77,7 +78,11 @@ std::vector<BoundLimit> activeBoundLimits(const Platform& platform, const Design
     const std::size_t keep = static_cast<std::size_t>(8 * (layout.size() + 1));
     for (const auto& [v, r] : scanViolations(eval, x.data(), t0, -0.02, keep, o.threads)) ws.add(r);
   }
-  const ExchangeResult base = exchangeIpopt(eval, ws, x, o);
+  // A convex strategy's programs are LPs (convex.hpp): the base and relaxed optima are global,
+  // and the bounds' first-order effect comes from the LP's multipliers.
+  const bool convex = hasConvexForm(model, o);
+  ConvexDuals duals;
+  const ExchangeResult base = convex ? exchangeConvex(eval, ws, o, &duals) : exchangeIpopt(eval, ws, x, o);
   const bool base_ok = base.status == ExchangeStatus::Converged;
   const double t_base = base_ok ? poolPeak(eval, base.x.data(), o.threads) : 0.0;
 
@@ -107,8 +112,22 @@ std::vector<BoundLimit> activeBoundLimits(const Platform& platform, const Design
       const double step = relax_fraction * (l.of_range ? span : std::abs(bval));
       l.relaxed = upper ? bval + step : bval - step;
       ++l.sets_at_bound;
-      // d(t/Ts)/d(bound): Ipopt's multiplier on y in [0, 1], y = (x - lo) / span.
-      if (have_z && base_ok && t_base > 0) {
+      if (convex && base_ok && t_base > 0) {
+        // The LP data with the bound a millionth of the step either side (a central difference:
+        // the arc cuts' coefficients go as 1 / (m r)).
+        if (l.sets_at_bound == 1) {
+          const double h = 1e-6 * (l.relaxed - bval);
+          DesignSpec minus = spec, plus = spec;
+          for (auto [d, v] : {std::pair<DesignSpec*, double>{&minus, bval - h}, {&plus, bval + h}}) {
+            Bound* mb = compensationBound(*d->compensation, b.kind, k);
+            (upper ? mb->hi : mb->lo) = v;
+          }
+          const CompensationModel mm(platform, minus, strategy), mp(platform, plus, strategy);
+          const double slope = convexBoundSlope(ParameterLayout(mm), ParameterLayout(mp), scales.length_m, duals, 2 * h);
+          l.multiplier_change_percent = 100.0 * slope * (l.relaxed - bval) * scales.torque_Nm / t_base;
+        }
+      } else if (have_z && base_ok && t_base > 0) {
+        // d(t/Ts)/d(bound): Ipopt's multiplier on y in [0, 1], y = (x - lo) / span.
         const int j = free_index[static_cast<std::size_t>(idx)];
         const double z = upper ? ws.z_hi[static_cast<std::size_t>(j)] : ws.z_lo[static_cast<std::size_t>(j)];
         l.multiplier_change_percent += -100.0 * z * scales.torque_Nm * step / span / t_base;
@@ -134,7 +153,7 @@ std::vector<BoundLimit> activeBoundLimits(const Platform& platform, const Design
     const ParameterLayout rl(rm);
     const RowEvaluator re(rm, rl, pool, theta, scales);
     WorkingSet rws = ws;
-    const ExchangeResult r = exchangeIpopt(re, rws, base.x, one);
+    const ExchangeResult r = convex ? exchangeConvex(re, rws, one) : exchangeIpopt(re, rws, base.x, one);
     l.worst_case_Nm = t_base;
     l.solved = r.status == ExchangeStatus::Converged;
     l.status = l.solved ? "re-solved" : "the relaxed re-solve failed: " + r.message;

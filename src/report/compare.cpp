@@ -542,7 +542,9 @@ std::string boundLimitLine(const DesignSpec& spec, const BoundLimit& l) {
   line += fmt::format("; relaxed to {:.4g} {} (10 % of its {}), ", l.relaxed / s, u, l.of_range ? "range" : "value");
   if (l.change_percent > -0.005) line += "the worst case does not fall (less than 0.01 %)";
   else line += fmt::format("the worst case falls {:.2f} %", -l.change_percent);
-  return line + fmt::format(" (re-solved on the working pool; the bound multiplier's first-order estimate: {:.2f} %)", -l.multiplier_change_percent);
+  // A fall, as the re-solve's; one that rounds to zero printed without a sign.
+  const double fall = -l.multiplier_change_percent;
+  return line + fmt::format(" (re-solved on the working pool; the bound multiplier's first-order estimate: {:.2f} %)", std::abs(fall) < 0.005 ? 0.0 : fall);
 }
 
 std::vector<std::string> strategyLimitLines(const DesignSpec& spec, const OptimiseResult& r, std::size_t top) {

@@ -17,6 +17,7 @@
 // The result maps back with the longest allowed arm (the least added mass: m = max(m_lo, rho /
 // r_hi), r = rho / m), theta0 = b / a and l0 = q / k (for k = 0, the shortest length held).
 #include <string>
+#include <vector>
 
 #include "counterpoise/optimisation/exchange.hpp"
 
@@ -25,6 +26,24 @@ namespace counterpoise {
 // Whether the strategy has this convex form under the design's bounds; `why_not` says why not.
 bool hasConvexForm(const CompensationModel& model, const ExchangeOptions& options, std::string* why_not = nullptr);
 
-ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const ExchangeOptions& o);
+// The LP's optimum and multipliers where the exchange converged (unscaled columns), for the
+// optimal value's slope in a bound (convexBoundSlope).
+struct ConvexDuals {
+  std::vector<double> columns;
+  std::vector<double> reduced_costs;  // per column
+  std::vector<double> row_duals;      // per LP row
+  std::vector<int> row_fixed;         // the row's index among the rows the bounds set, or -1
+  std::vector<int> row_arc_block;     // an arc cut's counterweight block (in column order), or -1
+  std::vector<double> row_arc_phi;    // that cut's tangent angle
+};
+
+ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const ExchangeOptions& o, ConvexDuals* duals = nullptr);
+
+// d(t / Ts)/dp of the LP's optimum in a bound p, from its multipliers `d` at p and the LP data of
+// two layouts of the same strategy whose only difference is that bound, moved by h from `from` to
+// `to` (either side of p: a central difference of data that are not all linear in p). The
+// envelope theorem, first order.
+double convexBoundSlope(const ParameterLayout& from, const ParameterLayout& to, double length_scale_m, const ConvexDuals& d,
+                        double h);
 
 }  // namespace counterpoise

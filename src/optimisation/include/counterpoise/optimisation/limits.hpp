@@ -1,10 +1,10 @@
 #pragma once
 // What limits a design: the bounds the optimum sits on, and how much the worst case would fall if
-// each were relaxed by 10 %. Each active bound gets a re-solve with that bound relaxed (Ipopt,
-// warm from the optimum, on the working pool of the final solve: the training samples plus the
-// poses the peak search added, no new search), and the first-order estimate from the base
-// solve's bound multiplier (Nocedal & Wright, Numerical Optimization, 2nd ed., Sec. 12.8: the
-// multiplier is the derivative of the optimal value with respect to the bound).
+// each were relaxed by 10 %. Each active bound gets a re-solve with that bound relaxed (by Clp for
+// a convex strategy, else Ipopt warm from the optimum; on the working pool of the final solve: the
+// training samples plus the poses the peak search added, no new search), and the first-order
+// estimate from the base solve's multipliers (Nocedal & Wright, Numerical Optimization, 2nd ed.,
+// Sec. 12.8: the derivative of the optimal value with respect to the bound).
 #include <string>
 #include <vector>
 
@@ -23,7 +23,7 @@ struct BoundLimit {
   double worst_case_Nm = 0;           // re-solve at the design's bounds, over the working pool
   double relaxed_worst_case_Nm = 0;   // re-solve with this bound relaxed, same pool
   double change_percent = 0;          // 100 (relaxed - base) / base: negative lowers the worst case
-  double multiplier_change_percent = 0;  // Ipopt's bound multiplier times the relaxation, same scale
+  double multiplier_change_percent = 0;  // the bound's multiplier (Ipopt's, or the LP's by convexBoundSlope) times the relaxation, same scale
   bool solved = false;                // both re-solves converged
   std::string status;                 // the relaxed re-solve's outcome, in words
 };
