@@ -419,7 +419,8 @@ RefitResult refitOnTraining(const OptimiseContext& ctx, const Strategy& strategy
     const double t0 = poolPeak(eval, x0.data(), o.threads);
     for (const auto& [v, r] : scanViolations(eval, x0.data(), t0, -0.02, static_cast<std::size_t>(8 * (layout.size() + 1)), o.threads)) ws.add(r);
   }
-  const ExchangeResult r = exchangeIpopt(eval, ws, x0, o);
+  // A convex strategy's refit is an LP (a torsion spring's pinned rate leaves it one): global.
+  const ExchangeResult r = hasConvexForm(model, o) ? exchangeConvex(eval, ws, o) : exchangeIpopt(eval, ws, x0, o);
   if (r.status != ExchangeStatus::Converged) {
     out.message = r.message.empty() ? r.solver_status : r.message;
     return out;
