@@ -68,7 +68,11 @@ void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const Par
   // The part is chosen by the nominal optimum (a catalogue tolerance then re-optimises its mounting
   // over the corners, which the brute force does not).
   const double chosen = b.tolerance_optimised ? b.nominal_optimum_worst_case_Nm : b.result.peak_worst_case_Nm;
-  EXPECT_NEAR(chosen, best, 1e-9 * best);  // agrees to 3e-12 on the seed
+  // The same program from two starts (the refit's parameters, the design's neutral ones): a convex
+  // strategy's LP meets exactly (the seed's torsion); Ipopt meets at a nonconvex flat optimum to
+  // its own tolerance, tol 1e-9 on t / Ts of about 0.5 (6e-10 on the seed's extension spring,
+  // 7e-9 on its central gas spring).
+  EXPECT_NEAR(chosen, best, 1e-8 * best);
   // The buildable design is no better than the ideal one (its parts are a restriction), to the
   // search tolerance.
   EXPECT_GE(chosen, ideal.peak_worst_case_Nm * (1 - 1e-4));

@@ -34,6 +34,49 @@ struct QpResult {
   std::array<bool, kMaxRows> active{};
 };
 
+// Householder QR of A's first k columns (the others zero) in plain loops (Golub and Van Loan,
+// Matrix Computations, 4th ed., Algorithms 5.1.1 and 5.2.1): Q orthogonal, its first k columns
+// spanning those of A, and R upper triangular in its first k rows and columns, zero elsewhere.
+// Eigen's HouseholderQR gives the same factors; at this size its block expressions cost more
+// than the arithmetic.
+void householderQr(const Mat6& A, int k, Mat6& Q, Mat6& R) {
+  double M[6][6], v[6][6], tau[6];
+  for (int c = 0; c < 6; ++c)
+    for (int i = 0; i < 6; ++i) M[c][i] = c < k ? A(i, c) : 0.0;  // M[column][row]
+  for (int j = 0; j < k; ++j) {
+    double sigma = 0;
+    for (int i = j + 1; i < 6; ++i) sigma += M[j][i] * M[j][i];
+    const double c0 = M[j][j];
+    for (int i = 0; i < 6; ++i) v[j][i] = 0;
+    v[j][j] = 1;
+    if (sigma <= std::numeric_limits<double>::min()) {
+      tau[j] = 0;
+    } else {
+      const double beta = -std::copysign(std::sqrt(c0 * c0 + sigma), c0);
+      for (int i = j + 1; i < 6; ++i) v[j][i] = M[j][i] / (c0 - beta);
+      tau[j] = (beta - c0) / beta;
+      M[j][j] = beta;
+      for (int i = j + 1; i < 6; ++i) M[j][i] = 0;
+    }
+    for (int c = j + 1; c < k; ++c) {
+      double w = 0;
+      for (int i = j; i < 6; ++i) w += v[j][i] * M[c][i];
+      w *= tau[j];
+      for (int i = j; i < 6; ++i) M[c][i] -= w * v[j][i];
+    }
+  }
+  Q.setIdentity();
+  for (int j = k - 1; j >= 0; --j)
+    for (int c = 0; c < 6; ++c) {
+      double w = 0;
+      for (int i = j; i < 6; ++i) w += v[j][i] * Q(i, c);
+      w *= tau[j];
+      for (int i = j; i < 6; ++i) Q(i, c) -= w * v[j][i];
+    }
+  for (int c = 0; c < 6; ++c)
+    for (int i = 0; i < 6; ++i) R(i, c) = c < k && i <= c ? M[c][i] : 0.0;
+}
+
 // Fixed-size throughout: the working set's k rows are the first k columns of a 6 x 6 matrix whose
 // other columns are zero, and the reduced systems are padded with identity rows, so no step
 // allocates or sizes a matrix at run time.
@@ -47,9 +90,12 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
     for (int j = 0; j < k; ++j) At.col(j) = a[static_cast<std::size_t>(W[static_cast<std::size_t>(j)])];
     const Vec6 gd = g + H * d;
     Vec6 p = Vec6::Zero();
-    const Eigen::HouseholderQR<Mat6> qr(At);
-    const Mat6 Q = qr.householderQ();
-    if (k < 6) {
+    // With no row held, Q is the identity: the step is the plain Newton one.
+    Mat6 Q, Rw;
+    householderQr(At, k, Q, Rw);
+    if (k == 0) {
+      p = -H.ldlt().solve(gd);
+    } else if (k < 6) {
       // Null-space step: Z = Q's last 6 - k columns; the first k coordinates are padding.
       Mat6 Z = Q;
       Z.leftCols(k).setZero();
@@ -61,7 +107,7 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
       // Multipliers: A_W^T lambda = gd (least squares through the QR, R padded with identity).
       Vec6 lam = Vec6::Zero();
       if (k > 0) {
-        Mat6 R = qr.matrixQR().triangularView<Eigen::Upper>();
+        Mat6 R = Rw;
         Vec6 qtg = Q.transpose() * gd;
         for (int j = k; j < 6; ++j) {
           R.row(j).setZero();
@@ -104,10 +150,17 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
     }
     d += alpha * p;
     if (block >= 0) {
-      // Keep the working set independent (a dependent row is implied by the others).
-      Mat6 At2 = At;
-      if (k < 6) At2.col(k) = a[static_cast<std::size_t>(block)];
-      if (k < 6 && Eigen::FullPivHouseholderQR<Mat6>(At2).rank() == k + 1)
+      // Keep the working set independent (a dependent row is implied by the others): the new row
+      // counts when its part outside the held rows' span (Q's last 6 - k columns) is above
+      // round-off, the threshold a full-pivoting QR's rank would apply (6 eps of the largest column).
+      bool independent = false;
+      if (k < 6) {
+        const Vec6& ab = a[static_cast<std::size_t>(block)];
+        double largest = ab.norm();
+        for (int j = 0; j < k; ++j) largest = std::max(largest, At.col(j).norm());
+        independent = (Q.transpose() * ab).tail(6 - k).norm() > 6 * std::numeric_limits<double>::epsilon() * largest;
+      }
+      if (independent)
         W[static_cast<std::size_t>(k++)] = block;
       else if (alpha == 0.0)
         break;  // degenerate: stop at a feasible point
