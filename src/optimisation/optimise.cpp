@@ -755,7 +755,10 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
             best = q.value;
             best_found = &q;
           }
-          if (q.value > pool_peak.peak * (1 + opt.search_tolerance)) {
+          // Above the pool's peak by the search tolerance, and by more than the torques' round-off
+          // (1e-12 of the torque scale): a design that cancels gravity exactly leaves a peak of
+          // round-off, where a relative margin alone would chase noise.
+          if (q.value > pool_peak.peak * (1 + opt.search_tolerance) + 1e-12 * scales.torque_Nm) {
             // The pose joins the pool; its rows that fail now join the working set (the exchange
             // adds any other that comes to fail).
             const int j = w.pool.addPose(q.pose);

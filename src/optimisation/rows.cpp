@@ -2,10 +2,12 @@
 
 #include <unsupported/Eigen/AutoDiff>
 #include <algorithm>
+#include <cmath>
 #include <map>
 #include <limits>
 #include <stdexcept>
 #include <tuple>
+#include <type_traits>
 
 #include "counterpoise/statics/batch_statics.hpp"
 
@@ -33,6 +35,17 @@ bool isThetaRow(RowKind k) { return k >= RowKind::ExtensionAboveFree && k <= Row
 
 bool Row::operator<(const Row& o) const { return std::tie(kind, index, leg, scenario) < std::tie(o.kind, o.index, o.leg, o.scenario); }
 
+namespace {
+
+void setThetaTrig(PoolSample& p) {
+  for (int i = 0; i < kLegs; ++i) {
+    p.cos_theta(i) = std::cos(p.theta_rad(i));
+    p.sin_theta(i) = std::sin(p.theta_rad(i));
+  }
+}
+
+}  // namespace
+
 void SamplePool::addSamples(const WorkspaceSamples& w) {
   // Room for the poses the peak search adds (addPose) without moving the whole pool.
   samples_.reserve(samples_.size() + w.size() + kAddedRoom);
@@ -59,6 +72,7 @@ void SamplePool::addSamples(const WorkspaceSamples& w) {
       PoolSample p;
       p.pose = w.samples[j].pose;
       p.theta_rad = w.samples[j].theta_rad;
+      setThetaTrig(p);
       p.gravity_max_Nm = w.torque(j, 0);
       p.gravity_min_Nm = w.torque(j, 0);
       for (int ld = 1; ld < w.loads; ++ld) {
@@ -81,6 +95,7 @@ int SamplePool::addPose(const Pose& pose) {
   PoolSample p;
   p.pose = pose;
   p.theta_rad = crankAngles(d);
+  setThetaTrig(p);
   for (std::size_t ld = 0; ld < platform_.loads.size(); ++ld) {
     const Vec6 t = exactGravityTorques(platform_, d, pose, static_cast<int>(ld));
     p.gravity_max_Nm = ld == 0 ? t : Vec6(p.gravity_max_Nm.cwiseMax(t));
@@ -140,6 +155,16 @@ T centralReference(const CompensationModel& m, const T* v) {
   return centralReferenceLength(fromArray<CentralParamsT, T>(v), *m.central(), m.platform().home);
 }
 
+// cos and sin of (gamma + theta) for a parameter angle gamma and a sample's crank angle theta, by
+// the addition formulas from the sample's stored cos and sin of theta.
+struct AngleSum {
+  double c, s;
+};
+AngleSum angleSum(double cg, double sg, const PoolSample& p, int leg) {
+  return {cg * p.cos_theta(leg) - sg * p.sin_theta(leg), sg * p.cos_theta(leg) + cg * p.sin_theta(leg)};
+}
+AngleSum angleSum(double gamma, const PoolSample& p, int leg) { return angleSum(std::cos(gamma), std::sin(gamma), p, leg); }
+
 // The block function a row applies to one of its blocks (see rowAffine), over the block's values v.
 template <class T>
 T blockFunction(const CompensationModel& m, const SamplePool& pool, const ThetaPoints& th, const Row& r, const ElementBlock& b,
@@ -151,9 +176,22 @@ T blockFunction(const CompensationModel& m, const SamplePool& pool, const ThetaP
       const T theta(s.theta_rad(r.leg));
       switch (b.kind) {
         case ElementKind::Torsion: return torsionTorque(fromArray<TorsionParamsT, T>(v), theta);
-        case ElementKind::Extension: return extensionTorque(fromArray<ExtensionParamsT, T>(v), theta);
+        case ElementKind::Extension:
+          if constexpr (std::is_same_v<T, double>) {
+            const ExtensionParamsT<double> e = fromArray<ExtensionParamsT, double>(v);
+            const AngleSum q = angleSum(e.attach_angle_rad, s, r.leg);
+            return extensionTorqueAt(e, q.c, q.s);
+          } else {
+            return extensionTorque(fromArray<ExtensionParamsT, T>(v), theta);
+          }
         case ElementKind::Counterweight:
-          return counterweightTorque(fromArray<CounterweightParamsT, T>(v), theta, m.gravityAlongU(r.leg), m.gravityAlongW(r.leg));
+          if constexpr (std::is_same_v<T, double>) {
+            const CounterweightParamsT<double> c = fromArray<CounterweightParamsT, double>(v);
+            const AngleSum a = angleSum(c.angle_offset_rad, s, r.leg);
+            return counterweightTorqueAt(c, a.c, a.s, m.gravityAlongU(r.leg), m.gravityAlongW(r.leg));
+          } else {
+            return counterweightTorque(fromArray<CounterweightParamsT, T>(v), theta, m.gravityAlongU(r.leg), m.gravityAlongW(r.leg));
+          }
         case ElementKind::Central:
         case ElementKind::Pulley: return centralRowFunction(m, pool, r, centralStateAtSample(m, pool, r.index, v, centralReference(m, v)));
       }
@@ -518,10 +556,31 @@ void RowEvaluator::motorTorques(int sample, const double* x, Vec6& upper, Vec6& 
 void RowEvaluator::compensationTorques(int sample, const double* x, Vec6& tc) const {
   const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
   tc.setZero();
+  // blockFunction's crank elements, with each block's angle cosine and sine taken once for the
+  // legs that share it (the same arithmetic, so the same numbers as the row by row values).
+  struct Trig {
+    const ElementBlock* block = nullptr;
+    double c = 1, s = 0;
+  } trig[2];  // the counterweight's, the extension spring's
   for (int i = 0; i < kLegs; ++i) {
     const Row r{RowKind::TorqueUpper, sample, i};
     forRowBlocks(layout_, r, [&](const ElementBlock& b) {
-      if (!onPlatform(b.kind)) tc(i) += blockFunction<double>(model_, pool_, theta_, r, b, x + b.offset);
+      if (onPlatform(b.kind)) return;
+      const double* v = x + b.offset;
+      if (b.kind == ElementKind::Counterweight || b.kind == ElementKind::Extension) {
+        Trig& tg = trig[b.kind == ElementKind::Counterweight ? 0 : 1];
+        if (&b != tg.block) {
+          const double gamma = b.kind == ElementKind::Counterweight ? fromArray<CounterweightParamsT, double>(v).angle_offset_rad
+                                                                    : fromArray<ExtensionParamsT, double>(v).attach_angle_rad;
+          tg = {&b, std::cos(gamma), std::sin(gamma)};
+        }
+        const AngleSum q = angleSum(tg.c, tg.s, s, i);
+        tc(i) += b.kind == ElementKind::Counterweight
+                     ? counterweightTorqueAt(fromArray<CounterweightParamsT, double>(v), q.c, q.s, model_.gravityAlongU(i), model_.gravityAlongW(i))
+                     : extensionTorqueAt(fromArray<ExtensionParamsT, double>(v), q.c, q.s);
+      } else {
+        tc(i) += blockFunction<double>(model_, pool_, theta_, r, b, v);
+      }
     });
   }
   if (const ElementBlock* c = layout_.centralBlock()) {

@@ -68,26 +68,39 @@ T extensionForce(const ExtensionParamsT<T>& p, const T& theta) {
   return p.initial_tension_N + p.stiffness_N_per_m * (extensionLength(p, theta) - p.free_length_m);
 }
 
+// The torque from the attachment angle's cosine and sine, cq = cos(attach_angle + theta) and
+// sq = sin(attach_angle + theta) (the pool's samples keep theta's, the addition formulas do the rest).
 template <class T>
-T extensionTorque(const ExtensionParamsT<T>& p, const T& theta) {
-  using std::cos;
-  using std::sin;
+T extensionTorqueAt(const ExtensionParamsT<T>& p, const T& cq, const T& sq) {
   using std::sqrt;
-  const T qa = p.attach_angle_rad + theta;
-  const T qu = p.attach_radius_m * cos(qa), qw = p.attach_radius_m * sin(qa);
+  const T qu = p.attach_radius_m * cq, qw = p.attach_radius_m * sq;
   const T du = qu - p.anchor_u_m, dw = qw - p.anchor_w_m;
   const T l = sqrt(du * du + dw * dw);
   const T dl = (du * (-qw) + dw * qu) / l;  // d l / d theta, with dQ/dtheta = (-qw, qu)
   return (p.initial_tension_N + p.stiffness_N_per_m * (l - p.free_length_m)) * dl;
 }
 
-// X = P + r (cos(theta + gamma) u + sin(theta + gamma) w); g_u, g_w: gravity along u and w.
+template <class T>
+T extensionTorque(const ExtensionParamsT<T>& p, const T& theta) {
+  using std::cos;
+  using std::sin;
+  const T qa = p.attach_angle_rad + theta;
+  return extensionTorqueAt(p, T(cos(qa)), T(sin(qa)));
+}
+
+// X = P + r (cos(theta + gamma) u + sin(theta + gamma) w); g_u, g_w: gravity along u and w; ca, sa
+// the cosine and sine of a = gamma + theta.
+template <class T>
+T counterweightTorqueAt(const CounterweightParamsT<T>& p, const T& ca, const T& sa, double g_u, double g_w) {
+  return -p.mass_kg * p.arm_radius_m * (-sa * g_u + ca * g_w);
+}
+
 template <class T>
 T counterweightTorque(const CounterweightParamsT<T>& p, const T& theta, double g_u, double g_w) {
   using std::cos;
   using std::sin;
   const T a = p.angle_offset_rad + theta;
-  return -p.mass_kg * p.arm_radius_m * (-sin(a) * g_u + cos(a) * g_w);
+  return counterweightTorqueAt(p, T(cos(a)), T(sin(a)), g_u, g_w);
 }
 
 template <class T>

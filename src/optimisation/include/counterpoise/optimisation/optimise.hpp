@@ -110,7 +110,7 @@ struct OptimiseOptions {
   bool bound_limits = true;    // re-solve with each active bound relaxed (limits.hpp)
   int threads = 0;             // 0: all cores; results never depend on it
   int max_search_rounds = 24;
-  double search_tolerance = 1e-4;  // a found peak above the working set's by more than this (relative) joins it
+  double search_tolerance = 1e-4;  // a found peak above the working set's by more than this (relative, and 1e-12 of the torque scale) joins it
   // A full round after a pool round that added nothing takes that round's searches from the
   // working set's and the boundary starts when the parameters and the pool are unchanged; false
   // runs them again (a test's reference).

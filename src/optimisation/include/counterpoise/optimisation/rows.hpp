@@ -24,6 +24,7 @@ namespace counterpoise {
 struct PoolSample {
   Pose pose;
   Vec6 theta_rad;
+  Vec6 cos_theta, sin_theta;            // of theta_rad, for the crank elements' angle sums
   Vec6 gravity_max_Nm, gravity_min_Nm;  // over payload cases
   Mat6 wrench_to_torque;                // tau = map * W for a wrench W on the platform; filled only when needed
 };
