@@ -662,6 +662,54 @@ TEST(OptimiserDerivatives, AScenariosRowIsThePlainRowAtTheScaledFigures) {
 
 
 
+// The pool's motor torques (RowEvaluator::motorTorques: the crank elements' angle sums from each
+// sample's stored cos and sin of theta, one block's angle taken once for the legs that share it)
+// equal the torque rows' own values, and the compensation layer's torques at the pose (cos and sin
+// of each angle sum directly, the central wrench through the statics) plus the gravity torques,
+// all elements on, with one parameter set for all legs and with one per pair.
+TEST(OptimiserRows, PoolMotorTorquesEqualTheRowsAndTheCompensationModel) {
+  for (const char* sharing : {"all", "per_pair"}) {
+    SCOPED_TRACE(sharing);
+    json j = seedWithTorsionLimits();
+    j["compensation"]["sharing"] = sharing;
+    const RowCase c(j);
+    const CompensationModel model(c.platform, c.spec, c.all);
+    const ParameterLayout layout(model);
+    SamplePool pool(c.platform, true);
+    pool.addSamples(c.samples);
+    const RowEvaluator eval(model, layout, pool, ThetaPoints{}, RowScales{0.04, 0.05});
+    // Each parameter at its own fraction of its bounds, so that the pairs' sets differ.
+    std::vector<double> x(static_cast<std::size_t>(layout.size()));
+    for (int k = 0; k < layout.size(); ++k)
+      x[static_cast<std::size_t>(k)] = layout.bound(k).lo + (0.15 + 0.7 * std::fmod(0.37 * (k + 1), 1.0)) * (layout.bound(k).hi - layout.bound(k).lo);
+    const CompensationParams p = layout.unpack(x.data());
+    ASSERT_TRUE(p.central);
+    ASSERT_GT(pool.size(), 40u);
+    for (int sample : {0, 7, 33, static_cast<int>(pool.size()) - 1}) {
+      Vec6 up, lo;
+      eval.motorTorques(sample, x.data(), up, lo);
+      const double t = 0.01;
+      for (int leg = 0; leg < kLegs; ++leg) {
+        const double vu = eval.value(Row{RowKind::TorqueUpper, sample, leg}, x.data(), t);
+        const double vl = eval.value(Row{RowKind::TorqueLower, sample, leg}, x.data(), t);
+        // The rows are (t - upper) / Ts and (t + lower) / Ts.
+        EXPECT_NEAR(up(leg), t - 0.04 * vu, 1e-15 * std::max(1.0, std::abs(up(leg)))) << "sample " << sample << " leg " << leg;
+        EXPECT_NEAR(lo(leg), 0.04 * vl - t, 1e-15 * std::max(1.0, std::abs(lo(leg)))) << "sample " << sample << " leg " << leg;
+      }
+      PoseData d;
+      const Pose& pose = pool[static_cast<std::size_t>(sample)].pose;
+      ASSERT_TRUE(inverseKinematics(c.platform, pose, d).ok());
+      const Vec6 tc = model.torques(d, pose, p);
+      double scale = 0;
+      for (int ld = 0; ld < c.samples.loads; ++ld) scale = std::max(scale, c.samples.torque(static_cast<std::size_t>(sample), ld).cwiseAbs().maxCoeff());
+      const Vec6 want_up = pool[static_cast<std::size_t>(sample)].gravity_max_Nm + tc, want_lo = pool[static_cast<std::size_t>(sample)].gravity_min_Nm + tc;
+      EXPECT_LT((up - want_up).cwiseAbs().maxCoeff(), 1e-13 * (scale + tc.cwiseAbs().maxCoeff())) << "sample " << sample;
+      EXPECT_LT((lo - want_lo).cwiseAbs().maxCoeff(), 1e-13 * (scale + tc.cwiseAbs().maxCoeff())) << "sample " << sample;
+      EXPECT_GT(tc.cwiseAbs().minCoeff(), 0.0);
+    }
+  }
+}
+
 // The central spring's Hessians summed once per sample (wrench, length and push, weighted by the
 // rows' multipliers) equal the weighted sum of the rows' own Hessians, for a gas spring and a
 // central extension spring.
