@@ -88,6 +88,7 @@ struct BoundData {
   std::vector<RowTag> tags;  // parallel to fixed_rows
 };
 
+// The disc's radius, m_hi r_hi (the counterweight's fields: mass, arm, angle).
 double counterweightRhoMax(const ElementBlock& b) { return b.bounds[0].hi * b.bounds[1].hi; }
 
 // An arc cut, tangent to the disc |(A, B)| <= rho_max at angle phi: (A cos phi + B sin phi) / rho_max <= 1.
@@ -125,8 +126,8 @@ BoundData boundData(const ParameterLayout& L, double Ls) {
       boundRow({{static_cast<int>(bb), static_cast<int>(a)}, {1.0, -th0.lo}, 0.0});
       boundRow({{static_cast<int>(a), static_cast<int>(bb)}, {th0.hi, -1.0}, 0.0});
     } else if (b.kind == ElementKind::Counterweight) {
-      const Bound mb = b.bounds[0], rb = b.bounds[1], gb = b.bounds[2];
-      const double rho_max = mb.hi * rb.hi;
+      const Bound gb = b.bounds[2];
+      const double rho_max = counterweightRhoMax(b);
       clo[a] = clo[bb] = -rho_max;
       chi[a] = chi[bb] = rho_max;
       // The sector's edges: cross(e_lo, (A, B)) >= 0 and cross((A, B), e_hi) >= 0.
@@ -192,7 +193,7 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
         v[1] = ca > 1e-300 ? std::max(b.bounds[1].lo, std::min(b.bounds[1].hi, cbv / ca)) : 0.5 * (b.bounds[1].lo + b.bounds[1].hi);
       } else if (b.kind == ElementKind::Counterweight) {
         const Bound mb = b.bounds[0], rb = b.bounds[1], gb = b.bounds[2];
-        const double rho = std::min(std::hypot(ca, cbv), mb.hi * rb.hi);
+        const double rho = std::min(std::hypot(ca, cbv), counterweightRhoMax(b));
         const double m = std::max(mb.lo, rho / rb.hi);
         v[0] = std::min(mb.hi, m);
         v[1] = m > 0 ? std::max(rb.lo, std::min(rb.hi, rho / m)) : rb.hi;
@@ -401,7 +402,7 @@ ExchangeResult exchangeConvex(const RowEvaluator& e, WorkingSet& ws, const Excha
       const Columns::Block& cb = cols.blocks[q];
       if (cb.blk->kind != ElementKind::Counterweight) continue;
       const double A = c[cb.c0], B = c[cb.c0 + 1], rho = std::hypot(A, B);
-      const double lim = cb.blk->bounds[0].hi * cb.blk->bounds[1].hi;
+      const double lim = counterweightRhoMax(*cb.blk);
       if (rho > lim * (1 + 1e-10) + 1e-300) {
         const double phi = std::atan2(B, A);
         cuts.push_back(arcCut(cb, phi));
