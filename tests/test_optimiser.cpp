@@ -10,6 +10,9 @@
 
 #include <cstdio>
 #include <functional>
+#include <map>
+#include <set>
+#include <tuple>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -708,6 +711,71 @@ TEST(OptimiserRows, PoolMotorTorquesEqualTheRowsAndTheCompensationModel) {
       EXPECT_GT(tc.cwiseAbs().minCoeff(), 0.0);
     }
   }
+}
+
+// The scans over a range of samples (RowEvaluator::violationsInRange and motorTorquesInRange: the
+// crank elements leg by leg over blocks of samples, each scenario's parameters and the central
+// reference length formed once) give every row's own value, sample by sample, across the blocks'
+// edges, at the tolerance corners, and at poses added to the pool and in a thinned copy.
+TEST(OptimiserRows, RangeScansEqualTheRowsSampleBySample) {
+  AllElementRows f;
+  // Poses as the peak search adds them (here the drawn ones again, in another order): after the
+  // drawn samples, in the by-leg arrays too.
+  const std::size_t drawn = f.pool.size();
+  for (std::size_t k = 0; k < drawn; ++k) f.pool.addPose(f.pool[(7 * k + 3) % drawn].pose);
+  const SamplePool thinned = f.pool.thinned(f.pool.size() / 2);
+  ASSERT_GT(f.pool.size(), 2u * RowEvaluator::kBlockSamples);
+  for (const bool with_scenarios : {false, true})
+    for (const SamplePool* pool : {static_cast<const SamplePool*>(&f.pool), &thinned}) {
+      SCOPED_TRACE(std::string(with_scenarios ? "with scenarios" : "without scenarios") + (pool == &thinned ? ", thinned" : ""));
+      const RowEvaluator eval(f.model, f.layout, *pool, f.th, RowScales{0.04, 0.05}, with_scenarios ? f.scenarios : std::vector<ToleranceScenario>{});
+      const std::vector<double> x = f.at(0.43);
+      const int n = static_cast<int>(pool->size()), begin = 3, end = n - 1;
+      // t near the torques' own size, so that some rows hold and some do not.
+      const double t = 0.02, tol = 1e-3;
+      std::vector<std::pair<double, Row>> got;
+      eval.violationsInRange(begin, end, x.data(), t, tol, got);
+      std::vector<Vec6> up(static_cast<std::size_t>(end - begin)), lo(up.size());
+      eval.motorTorquesInRange(begin, end, x.data(), up.data(), lo.data());
+      std::map<std::tuple<int, int, int, int>, double> expected;  // (kind, sample, leg, scenario) -> violation
+      int held = 0, near = 0;
+      std::vector<Row> rows;
+      for (int j = begin; j < end; ++j) {
+        rows.clear();
+        eval.rowsAtSample(j, rows);
+        Vec6 hi = Vec6::Constant(-1e300), lw = Vec6::Constant(1e300);
+        for (const Row& r : rows) {
+          const double v = eval.value(r, x.data(), t);
+          if (std::abs(v + tol) < 1e-12) ++near;  // on the threshold: either answer is right
+          else if (v < -tol) expected[{static_cast<int>(r.kind), r.index, r.leg, r.scenario}] = -v;
+          else ++held;
+          // The torque rows are (t - upper) / Ts and (t + lower) / Ts.
+          if (r.kind == RowKind::TorqueUpper) hi(r.leg) = std::max(hi(r.leg), t - 0.04 * v);
+          if (r.kind == RowKind::TorqueLower) lw(r.leg) = std::min(lw(r.leg), 0.04 * v - t);
+        }
+        const Vec6& u = up[static_cast<std::size_t>(j - begin)];
+        const Vec6& l = lo[static_cast<std::size_t>(j - begin)];
+        for (int leg = 0; leg < kLegs; ++leg) {
+          EXPECT_NEAR(u(leg), hi(leg), 1e-15 * std::max(1.0, std::abs(hi(leg)))) << "sample " << j << " leg " << leg;
+          EXPECT_NEAR(l(leg), lw(leg), 1e-15 * std::max(1.0, std::abs(lw(leg)))) << "sample " << j << " leg " << leg;
+        }
+      }
+      ASSERT_GT(expected.size(), 20u);
+      ASSERT_GT(held, 20);
+      EXPECT_EQ(near, 0);
+      std::set<std::tuple<int, int, int, int>> seen;
+      for (const auto& [v, r] : got) {
+        const std::tuple<int, int, int, int> key{static_cast<int>(r.kind), r.index, r.leg, r.scenario};
+        EXPECT_TRUE(seen.insert(key).second) << "a row twice: " << toString(r.kind) << " at " << r.index;
+        const auto it = expected.find(key);
+        if (it == expected.end()) {
+          ADD_FAILURE() << "not violated by its own value: " << toString(r.kind) << " at sample " << r.index << " leg " << r.leg;
+          continue;
+        }
+        EXPECT_NEAR(v, it->second, 1e-15 * std::max(1.0, it->second)) << toString(r.kind);
+      }
+      EXPECT_EQ(seen.size(), expected.size());
+    }
 }
 
 // The central spring's Hessians summed once per sample (wrench, length and push, weighted by the

@@ -11,5 +11,7 @@ target_link_libraries(cp_optimisation PUBLIC cp_workspace cp_compensation PRIVAT
 # gcc's whole-unit inlining budget (inline-unit-growth, 40 % of the unit) runs out in these two
 # units of automatic-differentiation code and leaves Eigen's fixed-size kernels as calls: the peak
 # search's evaluation ran 1.4 to 2 times slower for it (bench_optimise, docs/performance.md).
+# -fno-math-errno lets the pool loops' square roots vectorise (sqrt is correctly rounded either way,
+# so no number changes; nothing here reads errno).
 set_source_files_properties(peak_search.cpp rows.cpp PROPERTIES COMPILE_OPTIONS
-  "$<$<CXX_COMPILER_ID:GNU>:--param=inline-unit-growth=400;--param=large-function-growth=400>")
+  "$<$<CXX_COMPILER_ID:GNU>:--param=inline-unit-growth=400;--param=large-function-growth=400>;-fno-math-errno")

@@ -1,6 +1,7 @@
 #include "counterpoise/optimisation/exchange.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <condition_variable>
 #include <cmath>
@@ -149,7 +150,7 @@ std::vector<std::pair<double, Row>> scanViolations(const RowEvaluator& e, const 
   const int th = threadsFor(n, threads);
   std::vector<std::vector<std::pair<double, Row>>> parts(static_cast<std::size_t>(th));
   parallelChunks(n, th, [&](int b, int en, int k) {
-    for (int j = b; j < en; ++j) e.violationsAtSample(j, x, t, tol, parts[static_cast<std::size_t>(k)]);
+    e.violationsInRange(b, en, x, t, tol, parts[static_cast<std::size_t>(k)]);
   });
   std::vector<std::pair<double, Row>> all;
   for (auto& p : parts) all.insert(all.end(), p.begin(), p.end());
@@ -173,11 +174,16 @@ double poolPeak(const RowEvaluator& e, const double* x, int threads, int* sample
   const int th = threadsFor(n, threads);
   std::vector<std::pair<double, int>> best(static_cast<std::size_t>(th), {-1.0, -1});
   parallelChunks(n, th, [&](int b, int en, int k) {
-    Vec6 up, lo;
-    for (int j = b; j < en; ++j) {
-      e.motorTorques(j, x, up, lo);
-      const double p = std::max(up.cwiseAbs().maxCoeff(), lo.cwiseAbs().maxCoeff());
-      if (p > best[static_cast<std::size_t>(k)].first) best[static_cast<std::size_t>(k)] = {p, j};
+    // In blocks, so that the parameters' own quantities are formed once per block.
+    constexpr int kBlock = 256;
+    std::array<Vec6, kBlock> up, lo;
+    for (int j0 = b; j0 < en; j0 += kBlock) {
+      const int j1 = std::min(en, j0 + kBlock);
+      e.motorTorquesInRange(j0, j1, x, up.data(), lo.data());
+      for (int j = j0; j < j1; ++j) {
+        const double p = std::max(up[static_cast<std::size_t>(j - j0)].cwiseAbs().maxCoeff(), lo[static_cast<std::size_t>(j - j0)].cwiseAbs().maxCoeff());
+        if (p > best[static_cast<std::size_t>(k)].first) best[static_cast<std::size_t>(k)] = {p, j};
+      }
     }
   });
   std::pair<double, int> r{-1.0, -1};
@@ -189,14 +195,21 @@ double poolPeak(const RowEvaluator& e, const double* x, int threads, int* sample
 
 void seedWorkingSet(const RowEvaluator& e, WorkingSet& ws) {
   const int n = static_cast<int>(e.pool().size());
-  std::vector<int> idx(static_cast<std::size_t>(n));
-  for (int j = 0; j < n; ++j) idx[static_cast<std::size_t>(j)] = j;
-  auto topBy = [&](const std::function<double(int)>& key, int count, RowKind kind, int leg) {
-    const int c = std::min(count, n);
-    std::partial_sort(idx.begin(), idx.begin() + c, idx.end(),
-                      [&](int a, int b) { return key(a) > key(b) || (key(a) == key(b) && a < b); });
+  // The `count` largest keys, ties by the lower index, in one pass (count is small).
+  auto topBy = [&](auto key, int count, RowKind kind, int leg) {
+    std::array<std::pair<double, int>, 8> top;
+    int c = 0;
+    const int want = std::min({count, n, static_cast<int>(top.size())});
+    if (want <= 0) return;
+    for (int j = 0; j < n; ++j) {
+      const double v = key(j);
+      if (c == want && !(v > top[static_cast<std::size_t>(c - 1)].first)) continue;  // j is later than every kept tie
+      int q = c < want ? c++ : c - 1;
+      for (; q > 0 && v > top[static_cast<std::size_t>(q - 1)].first; --q) top[static_cast<std::size_t>(q)] = top[static_cast<std::size_t>(q - 1)];
+      top[static_cast<std::size_t>(q)] = {v, j};
+    }
     for (int k = 0; k < c; ++k)
-      for (int sc : e.scenarioIds()) ws.add(Row{kind, idx[static_cast<std::size_t>(k)], leg, sc});
+      for (int sc : e.scenarioIds()) ws.add(Row{kind, top[static_cast<std::size_t>(k)].second, leg, sc});
   };
   for (int i = 0; i < kLegs; ++i) {
     topBy([&](int j) { return e.pool()[static_cast<std::size_t>(j)].gravity_max_Nm(i); }, 3, RowKind::TorqueUpper, i);

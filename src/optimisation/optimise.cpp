@@ -128,7 +128,7 @@ PoolTorques poolTorques(const RowEvaluator& e, const double* x, int threads) {
   t.up.resize(static_cast<std::size_t>(n));
   t.lo.resize(static_cast<std::size_t>(n));
   parallelChunks(n, std::max(1, std::min(threads, n / 2048 + 1)), [&](int b, int en, int) {
-    for (int j = b; j < en; ++j) e.motorTorques(j, x, t.up[static_cast<std::size_t>(j)], t.lo[static_cast<std::size_t>(j)]);
+    e.motorTorquesInRange(b, en, x, t.up.data() + b, t.lo.data() + b);
   });
   return t;
 }
@@ -142,16 +142,21 @@ void poolStarts(const OptimiseContext& ctx, const RowEvaluator& e, const PoolTor
   const std::vector<Vec6>& lo = tq.lo;
   const PeakSearch box(ctx.platform(), ctx.workspace(), nullptr, nullptr);
   const Vec6 scale = (box.upper() - box.lower()).cwiseMax(1e-12).cwiseInverse();
-  std::vector<int> idx(static_cast<std::size_t>(n));
+  std::vector<std::pair<double, int>> keyed(static_cast<std::size_t>(n));
+  std::vector<int> idx;
   std::vector<Vec6> taken;
   for (std::size_t t = 0; t < targets.size(); ++t) {
     const Target tg = targets[t];
-    auto key = [&](int j) {
-      return tg.sign > 0 ? up[static_cast<std::size_t>(j)](tg.leg) : -lo[static_cast<std::size_t>(j)](tg.leg);
-    };
-    for (int j = 0; j < n; ++j) idx[static_cast<std::size_t>(j)] = j;
+    for (int j = 0; j < n; ++j)
+      keyed[static_cast<std::size_t>(j)] = {tg.sign > 0 ? up[static_cast<std::size_t>(j)](tg.leg) : -lo[static_cast<std::size_t>(j)](tg.leg), j};
     const int m = std::min(n, std::max(64, count));
-    std::partial_sort(idx.begin(), idx.begin() + m, idx.end(), [&](int a, int b) { return key(a) > key(b) || (key(a) == key(b) && a < b); });
+    // The m largest keys, ties by the lower index.
+    auto before = [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
+      return a.first > b.first || (a.first == b.first && a.second < b.second);
+    };
+    std::partial_sort(keyed.begin(), keyed.begin() + m, keyed.end(), before);
+    idx.resize(static_cast<std::size_t>(m));
+    for (int k = 0; k < m; ++k) idx[static_cast<std::size_t>(k)] = keyed[static_cast<std::size_t>(k)].second;
     taken.clear();
     std::vector<bool> used(static_cast<std::size_t>(m), false);
     for (int k = 0; k < m && static_cast<int>(out[t].size()) < count; ++k) {
@@ -870,12 +875,13 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
   res.parameters = w.layout.describe(res.params);
   {
     // The training samples alone (the pool's first ctx.training().size() samples).
-    Vec6 up, lo;
+    const int n_training = static_cast<int>(ctx.training().size());
+    std::vector<Vec6> up(static_cast<std::size_t>(n_training)), lo(up.size());
+    eval.motorTorquesInRange(0, n_training, x.data(), up.data(), lo.data());
     Vec6 per_motor = Vec6::Zero();
     int at = -1;
-    for (int j = 0; j < static_cast<int>(ctx.training().size()); ++j) {
-      eval.motorTorques(j, x.data(), up, lo);
-      const Vec6 a = up.cwiseAbs().cwiseMax(lo.cwiseAbs());
+    for (int j = 0; j < n_training; ++j) {
+      const Vec6 a = up[static_cast<std::size_t>(j)].cwiseAbs().cwiseMax(lo[static_cast<std::size_t>(j)].cwiseAbs());
       per_motor = per_motor.cwiseMax(a);
       if (a.maxCoeff() > res.peak_training_Nm) {
         res.peak_training_Nm = a.maxCoeff();

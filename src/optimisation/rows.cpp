@@ -48,7 +48,7 @@ void setThetaTrig(PoolSample& p) {
 
 void SamplePool::addSamples(const WorkspaceSamples& w) {
   // Room for the poses the peak search adds (addPose) without moving the whole pool.
-  samples_.reserve(samples_.size() + w.size() + kAddedRoom);
+  reserve(samples_.size() + w.size() + kAddedRoom);
   PoseBatch batch;
   BatchData data;
   const double l = platform_.crank_length_m, inv_lc = 1.0 / platform_.characteristic_length_m;
@@ -84,7 +84,7 @@ void SamplePool::addSamples(const WorkspaceSamples& w) {
           for (int c = 0; c < 6; ++c) p.wrench_to_torque(r, c) = map[r][c](k);
       else
         p.wrench_to_torque.setZero();
-      samples_.push_back(p);
+      push(p);
     }
   }
 }
@@ -102,7 +102,7 @@ int SamplePool::addPose(const Pose& pose) {
     p.gravity_min_Nm = ld == 0 ? t : Vec6(p.gravity_min_Nm.cwiseMin(t));
   }
   p.wrench_to_torque = wrench_map_ ? wrenchToTorque(d) : Mat6::Zero();
-  samples_.push_back(p);
+  push(p);
   return static_cast<int>(samples_.size()) - 1;
 }
 
@@ -533,85 +533,141 @@ double RowEvaluator::compensationTorque(int sample, int leg, const double* x) co
   return sum;
 }
 
-void RowEvaluator::motorTorques(int sample, const double* x, Vec6& upper, Vec6& lower) const {
-  const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
-  if (scenarios_.empty()) {
-    Vec6 tc;
-    compensationTorques(sample, x, tc);
-    upper = s.gravity_max_Nm + tc;
-    lower = s.gravity_min_Nm + tc;
-    return;
+void RowEvaluator::prepare(const double* x, std::vector<AtScenario>& out) const {
+  out.resize(scenario_ids_.size());
+  const ElementBlock* c = layout_.centralBlock();
+  for (std::size_t k = 0; k < scenario_ids_.size(); ++k) {
+    AtScenario& p = out[k];
+    p.id = scenario_ids_[k];
+    parametersAt(p.id, x, p.x.data());
+    p.lref_m = c ? centralReference<double>(model_, p.x.data() + c->offset) : 0.0;
   }
-  Vec6 hi = Vec6::Constant(-std::numeric_limits<double>::infinity()), lo = -hi, tc;
-  double buf[kMaxParameters];
-  for (int sc : scenario_ids_) {
-    compensationTorques(sample, at(sc, x, buf), tc);
-    hi = hi.cwiseMax(tc);
-    lo = lo.cwiseMin(tc);
-  }
-  upper = s.gravity_max_Nm + hi;
-  lower = s.gravity_min_Nm + lo;
 }
 
-void RowEvaluator::compensationTorques(int sample, const double* x, Vec6& tc) const {
-  const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
-  tc.setZero();
-  // blockFunction's crank elements, with each block's angle cosine and sine taken once for the
-  // legs that share it (the same arithmetic, so the same numbers as the row by row values).
-  struct Trig {
-    const ElementBlock* block = nullptr;
-    double c = 1, s = 0;
-  } trig[2];  // the counterweight's, the extension spring's
-  for (int i = 0; i < kLegs; ++i) {
-    const Row r{RowKind::TorqueUpper, sample, i};
-    forRowBlocks(layout_, r, [&](const ElementBlock& b) {
-      if (onPlatform(b.kind)) return;
-      const double* v = x + b.offset;
-      if (b.kind == ElementKind::Counterweight || b.kind == ElementKind::Extension) {
-        Trig& tg = trig[b.kind == ElementKind::Counterweight ? 0 : 1];
-        if (&b != tg.block) {
-          const double gamma = b.kind == ElementKind::Counterweight ? fromArray<CounterweightParamsT, double>(v).angle_offset_rad
-                                                                    : fromArray<ExtensionParamsT, double>(v).attach_angle_rad;
-          tg = {&b, std::cos(gamma), std::sin(gamma)};
+void RowEvaluator::motorTorques(int sample, const double* x, Vec6& upper, Vec6& lower) const {
+  motorTorquesInRange(sample, sample + 1, x, &upper, &lower);
+}
+
+void RowEvaluator::motorTorquesInRange(int begin, int end, const double* x, Vec6* upper, Vec6* lower) const {
+  std::vector<AtScenario> at;
+  prepare(x, at);
+  std::vector<double> tc(static_cast<std::size_t>(kLegs * kBlock)), hi(tc.size()), lw(tc.size());
+  for (int j0 = begin; j0 < end; j0 += kBlock) {
+    const int n = std::min(kBlock, end - j0);
+    if (scenarios_.empty()) {
+      compensationTorquesBlock(j0, n, at.front(), hi.data(), nullptr);
+      lw = hi;
+    } else {
+      std::fill(hi.begin(), hi.end(), -std::numeric_limits<double>::infinity());
+      std::fill(lw.begin(), lw.end(), std::numeric_limits<double>::infinity());
+      for (const AtScenario& p : at) {
+        compensationTorquesBlock(j0, n, p, tc.data(), nullptr);
+        for (std::size_t q = 0; q < tc.size(); ++q) {
+          hi[q] = std::max(hi[q], tc[q]);
+          lw[q] = std::min(lw[q], tc[q]);
         }
-        const AngleSum q = angleSum(tg.c, tg.s, s, i);
-        tc(i) += b.kind == ElementKind::Counterweight
-                     ? counterweightTorqueAt(fromArray<CounterweightParamsT, double>(v), q.c, q.s, model_.gravityAlongU(i), model_.gravityAlongW(i))
-                     : extensionTorqueAt(fromArray<ExtensionParamsT, double>(v), q.c, q.s);
-      } else {
-        tc(i) += blockFunction<double>(model_, pool_, theta_, r, b, v);
       }
-    });
+    }
+    for (int k = 0; k < n; ++k) {
+      const PoolSample& s = pool_[static_cast<std::size_t>(j0 + k)];
+      for (int i = 0; i < kLegs; ++i) {
+        upper[j0 + k - begin](i) = s.gravity_max_Nm(i) + hi[static_cast<std::size_t>(i * kBlock + k)];
+        lower[j0 + k - begin](i) = s.gravity_min_Nm(i) + lw[static_cast<std::size_t>(i * kBlock + k)];
+      }
+    }
   }
-  if (const ElementBlock* c = layout_.centralBlock()) {
-    // The wrench once for the six legs (blockFunction's central case, evaluated once).
-    const CentralStateT<double> st = centralState<double>(fromArray<CentralParamsT, double>(x + c->offset), *model_.central(),
-                                                          s.pose.p_BP_B, s.pose.R_BP, model_.platform().home);
-    tc += s.wrench_to_torque * st.wrench;
+}
+
+void RowEvaluator::compensationTorquesBlock(int begin, int n, const AtScenario& p, double* tc, CentralStateT<double>* central) const {
+  const double* x = p.x.data();
+  // blockFunction's crank elements over the block, leg by leg: the same arithmetic as the row by
+  // row values (the angle sums from the samples' cosines and sines, as angleSum).
+  for (int i = 0; i < kLegs; ++i) {
+    double* t = tc + i * kBlock;
+    std::fill(t, t + n, 0.0);
+    const double* th = pool_.thetaOfLeg(i) + begin;
+    const double* ct = pool_.cosThetaOfLeg(i) + begin;
+    const double* st = pool_.sinThetaOfLeg(i) + begin;
+    for (int bi : layout_.blocksOfLeg(i)) {
+      const ElementBlock& b = layout_.blocks()[static_cast<std::size_t>(bi)];
+      const double* v = x + b.offset;
+      switch (b.kind) {
+        case ElementKind::Torsion: {
+          const TorsionParamsT<double> q = fromArray<TorsionParamsT, double>(v);
+          for (int k = 0; k < n; ++k) t[k] += torsionTorque(q, th[k]);
+          break;
+        }
+        case ElementKind::Counterweight: {
+          const CounterweightParamsT<double> q = fromArray<CounterweightParamsT, double>(v);
+          const double cg = std::cos(q.angle_offset_rad), sg = std::sin(q.angle_offset_rad);
+          const double gu = model_.gravityAlongU(i), gw = model_.gravityAlongW(i);
+          for (int k = 0; k < n; ++k) t[k] += counterweightTorqueAt(q, cg * ct[k] - sg * st[k], sg * ct[k] + cg * st[k], gu, gw);
+          break;
+        }
+        case ElementKind::Extension: {
+          const ExtensionParamsT<double> q = fromArray<ExtensionParamsT, double>(v);
+          const double cg = std::cos(q.attach_angle_rad), sg = std::sin(q.attach_angle_rad);
+          for (int k = 0; k < n; ++k) t[k] += extensionTorqueAt(q, cg * ct[k] - sg * st[k], sg * ct[k] + cg * st[k]);
+          break;
+        }
+        case ElementKind::Central:
+        case ElementKind::Pulley: break;  // the platform's elements: below, once for all six legs
+      }
+    }
   }
+  if (const ElementBlock* c = layout_.centralBlock())
+    for (int k = 0; k < n; ++k) {
+      // The wrench once for the six legs (blockFunction's central case, evaluated once).
+      const CentralStateT<double> s = centralStateAtSample<double>(model_, pool_, begin + k, x + c->offset, p.lref_m);
+      const Vec6 w = pool_[static_cast<std::size_t>(begin + k)].wrench_to_torque * s.wrench;
+      for (int i = 0; i < kLegs; ++i) tc[i * kBlock + k] += w(i);
+      if (central) central[k] = s;
+    }
 }
 
 void RowEvaluator::violationsAtSample(int sample, const double* x, double t, double tol,
                                       std::vector<std::pair<double, Row>>& out) const {
-  const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
+  violationsInRange(sample, sample + 1, x, t, tol, out);
+}
+
+void RowEvaluator::violationsInRange(int begin, int end, const double* x, double t, double tol,
+                                     std::vector<std::pair<double, Row>>& out) const {
   const double ts = scales_.torque_Nm;
-  double buf[kMaxParameters];
-  Vec6 tc;
-  for (int sc : scenario_ids_) {
-    compensationTorques(sample, at(sc, x, buf), tc);
-    for (int i = 0; i < kLegs; ++i) {
-      // rowAffine's torque rows: (t - upper) / Ts and (t + lower) / Ts.
-      const double vu = (t - (s.gravity_max_Nm(i) + tc(i))) / ts, vl = (t + (s.gravity_min_Nm(i) + tc(i))) / ts;
-      if (vu < -tol) out.push_back({-vu, Row{RowKind::TorqueUpper, sample, i, sc}});
-      if (vl < -tol) out.push_back({-vl, Row{RowKind::TorqueLower, sample, i, sc}});
-    }
-    if (model_.hasCentral())
-      for (RowKind k : {RowKind::CentralAboveMin, RowKind::CentralBelowMax, RowKind::CentralForce}) {
-        if (sc != scenario_ids_.front() && sameAtEveryScenario(k)) continue;
-        const Row r{k, sample, -1, sc};
-        const double v = value(r, x, t);
-        if (v < -tol) out.push_back({-v, r});
+  std::vector<AtScenario> at;
+  prepare(x, at);
+  const std::size_t n_sc = at.size();
+  const bool central = model_.hasCentral();
+  std::vector<double> tc(n_sc * static_cast<std::size_t>(kLegs * kBlock));
+  std::vector<CentralStateT<double>> states(central ? n_sc * static_cast<std::size_t>(kBlock) : 0);
+  for (int j0 = begin; j0 < end; j0 += kBlock) {
+    const int n = std::min(kBlock, end - j0);
+    for (std::size_t q = 0; q < n_sc; ++q)
+      compensationTorquesBlock(j0, n, at[q], tc.data() + q * kLegs * kBlock, central ? states.data() + q * kBlock : nullptr);
+    for (int k = 0; k < n; ++k) {
+      const int sample = j0 + k;
+      const PoolSample& s = pool_[static_cast<std::size_t>(sample)];
+      for (std::size_t q = 0; q < n_sc; ++q) {
+        const int sc = at[q].id;
+        const double* tq = tc.data() + q * kLegs * kBlock;
+        for (int i = 0; i < kLegs; ++i) {
+          // rowAffine's torque rows: (t - upper) / Ts and (t + lower) / Ts.
+          const double tci = tq[i * kBlock + k];
+          const double vu = (t - (s.gravity_max_Nm(i) + tci)) / ts, vl = (t + (s.gravity_min_Nm(i) + tci)) / ts;
+          if (vu < -tol) out.push_back({-vu, Row{RowKind::TorqueUpper, sample, i, sc}});
+          if (vl < -tol) out.push_back({-vl, Row{RowKind::TorqueLower, sample, i, sc}});
+        }
+        if (central)
+          for (RowKind kind : {RowKind::CentralAboveMin, RowKind::CentralBelowMax, RowKind::CentralForce}) {
+            if (sc != scenario_ids_.front() && sameAtEveryScenario(kind)) continue;
+            // value()'s arithmetic on the state just computed: a central row has the central block alone.
+            const Row r{kind, sample, -1, sc};
+            const Affine a = rowAffine(*this, r);
+            const double v = a.alpha * (0.0 + centralRowFunction<double>(model_, pool_, r, states[q * kBlock + static_cast<std::size_t>(k)])) +
+                             a.beta * t + a.gamma;
+            if (v < -tol) out.push_back({-v, r});
+          }
       }
+    }
   }
 }
 

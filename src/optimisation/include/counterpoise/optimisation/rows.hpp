@@ -34,8 +34,8 @@ class SamplePool {
   SamplePool(const Platform& platform, bool wrench_map) : platform_(platform), wrench_map_(wrench_map) {}
   // A copy keeps room for the poses its owner's peak search adds (addPose) without moving it all.
   SamplePool(const SamplePool& o) : platform_(o.platform_), wrench_map_(o.wrench_map_) {
-    samples_.reserve(o.samples_.size() + kAddedRoom);
-    samples_.assign(o.samples_.begin(), o.samples_.end());
+    reserve(o.samples_.size() + kAddedRoom);
+    for (const PoolSample& p : o.samples_) push(p);
   }
   SamplePool(SamplePool&&) = default;
   static constexpr std::size_t kAddedRoom = 256;
@@ -48,16 +48,35 @@ class SamplePool {
   SamplePool thinned(std::size_t at_most) const {
     SamplePool out(platform_, wrench_map_);
     const std::size_t k = std::max<std::size_t>(1, (samples_.size() + at_most - 1) / std::max<std::size_t>(1, at_most));
-    for (std::size_t j = 0; j < samples_.size(); j += k) out.samples_.push_back(samples_[j]);
+    for (std::size_t j = 0; j < samples_.size(); j += k) out.push(samples_[j]);
     return out;
   }
   const PoolSample& operator[](std::size_t k) const { return samples_[k]; }
+  // The crank angles and their cosines and sines, leg by leg over the samples (for loops over
+  // many samples that the compiler can vectorise).
+  const double* thetaOfLeg(int leg) const { return theta_[static_cast<std::size_t>(leg)].data(); }
+  const double* cosThetaOfLeg(int leg) const { return cos_[static_cast<std::size_t>(leg)].data(); }
+  const double* sinThetaOfLeg(int leg) const { return sin_[static_cast<std::size_t>(leg)].data(); }
   bool hasWrenchMap() const { return wrench_map_; }
 
  private:
   const Platform& platform_;
   bool wrench_map_;
   std::vector<PoolSample> samples_;
+  std::array<std::vector<double>, kLegs> theta_, cos_, sin_;  // samples_' own, by leg
+  void reserve(std::size_t n) {
+    samples_.reserve(n);
+    for (int i = 0; i < kLegs; ++i)
+      for (auto* v : {&theta_[static_cast<std::size_t>(i)], &cos_[static_cast<std::size_t>(i)], &sin_[static_cast<std::size_t>(i)]}) v->reserve(n);
+  }
+  void push(const PoolSample& p) {
+    samples_.push_back(p);
+    for (int i = 0; i < kLegs; ++i) {
+      theta_[static_cast<std::size_t>(i)].push_back(p.theta_rad(i));
+      cos_[static_cast<std::size_t>(i)].push_back(p.cos_theta(i));
+      sin_[static_cast<std::size_t>(i)].push_back(p.sin_theta(i));
+    }
+  }
 };
 
 // Crank angles at which the crank-element limit rows are held, per leg: spread over the leg's
@@ -175,11 +194,18 @@ class RowEvaluator {
   // Motor torques (gravity extremes over payload cases plus compensation; with scenarios, the
   // extremes over them too) at a sample.
   void motorTorques(int sample, const double* x, Vec6& upper_Nm, Vec6& lower_Nm) const;
+  // The same and violationsAtSample over the samples [begin, end), with what depends on the
+  // parameters alone (each scenario's parameters, the central spring's reference length) formed
+  // once for the range: the same numbers as sample by sample. upper_Nm[j - begin] for sample j.
+  void motorTorquesInRange(int begin, int end, const double* x, Vec6* upper_Nm, Vec6* lower_Nm) const;
+  void violationsInRange(int begin, int end, const double* x, double t, double tol, std::vector<std::pair<double, Row>>& out) const;
   // Compensation torque of leg `leg` at a sample, at the parameters as they are.
   double compensationTorque(int sample, int leg, const double* x) const;
   // The most flat parameters a scenario transform handles (six sets of every crank element and
   // the central one need 6 * (2 + 7 + 3) + 8 = 80).
   static constexpr int kMaxParameters = 96;
+  // Samples per block of the range scans.
+  static constexpr int kBlockSamples = 128;
 
  private:
   const CompensationModel& model_;
@@ -192,7 +218,18 @@ class RowEvaluator {
   std::vector<std::array<double, kMaxParameters>> scale_, offset_;  // per scenario, per flat index
   // x at a row's scenario: x itself, or `buf` filled.
   const double* at(int scenario, const double* x, double* buf) const;
-  void compensationTorques(int sample, const double* x, Vec6& tc) const;
+  // One scenario's parameters and the central spring's reference length at them.
+  struct AtScenario {
+    int id = -1;
+    std::array<double, kMaxParameters> x{};
+    double lref_m = 0;
+  };
+  void prepare(const double* x, std::vector<AtScenario>& out) const;
+  // The compensation torques at the samples [begin, begin + n), n <= kBlock, leg by leg:
+  // tc[leg * kBlock + k] for sample begin + k; each sample's central-spring state through
+  // `central` (n entries) when the strategy has one.
+  static constexpr int kBlock = kBlockSamples;
+  void compensationTorquesBlock(int begin, int n, const AtScenario& p, double* tc, CentralStateT<double>* central) const;
 };
 
 }  // namespace counterpoise
