@@ -80,29 +80,51 @@ void householderQr(const Mat6& A, int k, Mat6& Q, Mat6& R) {
 // Fixed-size throughout: the working set's k rows are the first k columns of a 6 x 6 matrix whose
 // other columns are zero, and the reduced systems are padded with identity rows, so no step
 // allocates or sizes a matrix at run time.
-QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMaxRows>& a, const std::array<double, kMaxRows>& b) {
+// `reach` bounds every coordinate of every step (the trust region, held by rows of the QP): a row
+// with b_j < -2 reach |a_j|_1 holds with room to spare at every point the iterates can reach, so it
+// can never block a step nor enter the working set, and is not looked at.
+QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMaxRows>& a, const std::array<double, kMaxRows>& b,
+                 double reach) {
   QpResult out;
   std::array<int, 6> W{};
+  std::array<bool, kMaxRows> held{};
+  std::array<int, kMaxRows> live;
+  int n_live = 0;
+  for (int j = 0; j < m; ++j)
+    if (!(b[static_cast<std::size_t>(j)] < -2 * reach * a[static_cast<std::size_t>(j)].lpNorm<1>())) live[static_cast<std::size_t>(n_live++)] = j;
   int k = 0;
   Vec6& d = out.d;
+  // The working set's factors, kept while it does not change (a step that no row blocks leaves it
+  // as it was): the same numbers as factorising again.
+  Mat6 At, Q, Rw, Z;
+  Eigen::LDLT<Mat6> fact;
+  int factored_k = -1;
+  std::array<int, 6> factored_W{};
   for (int it = 0; it < 200; ++it) {
-    Mat6 At = Mat6::Zero();
-    for (int j = 0; j < k; ++j) At.col(j) = a[static_cast<std::size_t>(W[static_cast<std::size_t>(j)])];
+    if (k != factored_k || !std::equal(W.begin(), W.begin() + k, factored_W.begin())) {
+      At.setZero();
+      for (int j = 0; j < k; ++j) At.col(j) = a[static_cast<std::size_t>(W[static_cast<std::size_t>(j)])];
+      householderQr(At, k, Q, Rw);
+      if (k == 0) {
+        fact.compute(H);
+      } else if (k < 6) {
+        // Null-space step: Z = Q's last 6 - k columns; the first k coordinates are padding.
+        Z = Q;
+        Z.leftCols(k).setZero();
+        Mat6 Hz = Z.transpose() * H * Z;
+        for (int j = 0; j < k; ++j) Hz(j, j) = 1;
+        fact.compute(Hz);
+      }
+      factored_k = k;
+      factored_W = W;
+    }
     const Vec6 gd = g + H * d;
     Vec6 p = Vec6::Zero();
     // With no row held, Q is the identity: the step is the plain Newton one.
-    Mat6 Q, Rw;
-    householderQr(At, k, Q, Rw);
-    if (k == 0) {
-      p = -H.ldlt().solve(gd);
-    } else if (k < 6) {
-      // Null-space step: Z = Q's last 6 - k columns; the first k coordinates are padding.
-      Mat6 Z = Q;
-      Z.leftCols(k).setZero();
-      Mat6 Hz = Z.transpose() * H * Z;
-      for (int j = 0; j < k; ++j) Hz(j, j) = 1;
-      p = -Z * Hz.ldlt().solve(Z.transpose() * gd);
-    }
+    if (k == 0)
+      p = -fact.solve(gd);
+    else if (k < 6)
+      p = -Z * fact.solve(Z.transpose() * gd);
     if (p.norm() <= 1e-13 * (1 + d.norm())) {
       // Multipliers: A_W^T lambda = gd (least squares through the QR, R padded with identity).
       Vec6 lam = Vec6::Zero();
@@ -131,14 +153,16 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
         }
         return out;
       }
+      held[static_cast<std::size_t>(W[static_cast<std::size_t>(worst)])] = false;
       for (int j = worst; j + 1 < k; ++j) W[static_cast<std::size_t>(j)] = W[static_cast<std::size_t>(j + 1)];
       --k;
       continue;
     }
     double alpha = 1.0;
     int block = -1;
-    for (int j = 0; j < m; ++j) {
-      if (std::find(W.begin(), W.begin() + k, j) != W.begin() + k) continue;
+    for (int q = 0; q < n_live; ++q) {
+      const int j = live[static_cast<std::size_t>(q)];
+      if (held[static_cast<std::size_t>(j)]) continue;
       const double ap = a[static_cast<std::size_t>(j)].dot(p);
       if (ap < -1e-15) {
         const double aj = (b[static_cast<std::size_t>(j)] - a[static_cast<std::size_t>(j)].dot(d)) / ap;
@@ -160,8 +184,10 @@ QpResult solveQp(const Mat6& H, const Vec6& g, int m, const std::array<Vec6, kMa
         for (int j = 0; j < k; ++j) largest = std::max(largest, At.col(j).norm());
         independent = (Q.transpose() * ab).tail(6 - k).norm() > 6 * std::numeric_limits<double>::epsilon() * largest;
       }
-      if (independent)
+      if (independent) {
         W[static_cast<std::size_t>(k++)] = block;
+        held[static_cast<std::size_t>(block)] = true;
+      }
       else if (alpha == 0.0)
         break;  // degenerate: stop at a feasible point
     }
@@ -417,7 +443,7 @@ SearchResult PeakSearch::maximise(const SearchTarget& target, const Vec6& start)
       a[static_cast<std::size_t>(m)] = -Vec6::Unit(k);
       b[static_cast<std::size_t>(m++)] = std::min(0.0, -up);
     }
-    const QpResult qp = solveQp(B, gphi, m, a, b);
+    const QpResult qp = solveQp(B, gphi, m, a, b, delta);
     const Vec6 d = qp.d;
     const double pred = -(gphi.dot(d) + 0.5 * d.dot(B * d));
     const double dn = d.cwiseAbs().maxCoeff();
