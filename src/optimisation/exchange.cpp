@@ -63,17 +63,104 @@ void parallelChunks(int n, int threads, const std::function<void(int, int, int)>
   }, failed);
 }
 
+namespace {
+
+// Threads of a parallelTaskGraph that wait with nothing to start, lent to the parallelTasks loops
+// that run meanwhile (a task that started with one thread inside gets help when others finish).
+// A loop recruits a helper only while fewer are lent than wait; a helper leaves after its task
+// when the graph wants its thread back, so the threads at work exceed the graph's by at most one
+// task's length.
+struct IdleThreads {
+  std::mutex m;
+  int waiting = 0;  // graph workers waiting
+  int lent = 0;     // helpers at work in loops
+  bool take() {
+    const std::lock_guard<std::mutex> lock(m);
+    if (lent >= waiting) return false;
+    ++lent;
+    return true;
+  }
+  bool overLent() {
+    const std::lock_guard<std::mutex> lock(m);
+    return lent > waiting;
+  }
+  void giveBack() {
+    const std::lock_guard<std::mutex> lock(m);
+    --lent;
+  }
+};
+IdleThreads& idleThreads() {
+  static IdleThreads t;
+  return t;
+}
+std::atomic<long> g_helpers_recruited{0};
+
+}  // namespace
+
+long helpersRecruited() { return g_helpers_recruited.load(); }
+int graphThreadsWaiting() {
+  const std::lock_guard<std::mutex> lock(idleThreads().m);
+  return idleThreads().waiting;
+}
+
 void parallelTasks(int n, int threads, const std::function<void(int)>& f) {
   threads = std::max(1, std::min(threads, n));
-  if (threads <= 1) {
-    for (int i = 0; i < n; ++i) f(i);
-    return;
-  }
   std::atomic<int> next{0};
   std::atomic<bool> failed{false};
-  onThreads(threads, [&](int) {
-    for (int i = next++; i < n && !failed; i = next++) f(i);
-  }, failed);
+  std::mutex hm;
+  std::vector<std::thread> helpers;
+  std::vector<std::exception_ptr> helper_errors;
+  // A free graph thread joins when there is an index left for it.
+  std::function<void()> recruit = [&] {
+    if (next.load() >= n || failed || !idleThreads().take()) return;
+    ++g_helpers_recruited;
+    const std::lock_guard<std::mutex> lock(hm);
+    helpers.emplace_back([&] {
+      try {
+        for (int i = next++; i < n && !failed; i = next++) {
+          recruit();
+          f(i);
+          if (idleThreads().overLent()) break;
+        }
+      } catch (...) {
+        const std::lock_guard<std::mutex> el(hm);
+        helper_errors.push_back(std::current_exception());
+        failed = true;
+      }
+      idleThreads().giveBack();
+    });
+  };
+  std::exception_ptr own_error;
+  try {
+    if (threads <= 1) {
+      for (int i = next++; i < n && !failed; i = next++) {
+        recruit();
+        f(i);
+      }
+    } else {
+      onThreads(threads, [&](int) {
+        for (int i = next++; i < n && !failed; i = next++) {
+          recruit();
+          f(i);
+        }
+      }, failed);
+    }
+  } catch (...) {
+    own_error = std::current_exception();
+    failed = true;
+  }
+  // Helpers may recruit others until the indices run out: join until none is left.
+  for (;;) {
+    std::vector<std::thread> batch;
+    {
+      const std::lock_guard<std::mutex> lock(hm);
+      batch.swap(helpers);
+    }
+    if (batch.empty()) break;
+    for (auto& t : batch) t.join();
+  }
+  if (own_error) std::rethrow_exception(own_error);
+  if (!helper_errors.empty()) std::rethrow_exception(helper_errors.front());
 }
 
 void parallelTaskGraph(const std::vector<std::vector<int>>& after, int threads, const std::function<void(int, int)>& f) {
@@ -106,10 +193,20 @@ void parallelTaskGraph(const std::vector<std::vector<int>>& after, int threads, 
   onThreads(threads, [&](int) {
     std::unique_lock<std::mutex> lock(m);
     for (;;) {
-      if (failed || unstarted == 0) return;
+      // With nothing left to start, a worker stays until the last task ends: its thread is lent
+      // to the loops of the tasks still running (IdleThreads).
+      if (failed || (unstarted == 0 && running == 0)) return;
       const int i = ready(0);
       if (i < 0) {
+        {
+          const std::lock_guard<std::mutex> il(idleThreads().m);
+          ++idleThreads().waiting;
+        }
         cv.wait(lock);
+        {
+          const std::lock_guard<std::mutex> il(idleThreads().m);
+          --idleThreads().waiting;
+        }
         continue;
       }
       started[static_cast<std::size_t>(i)] = 1;

@@ -68,11 +68,18 @@ void parallelChunks(int n, int threads, const std::function<void(int, int, int)>
 // Runs f(i) for i in [0, n) on up to `threads` threads, each taking the next index when it is
 // free (tasks of uneven cost balance themselves). f must write only what index i owns, so the
 // results do not depend on the threads; the first exception is rethrown after all have stopped.
+// Inside a parallelTaskGraph, threads of the graph that wait with nothing to start join the loop
+// as well, for as long as they have nothing else to do.
 void parallelTasks(int n, int threads, const std::function<void(int)>& f);
+// How many times a parallelTasks loop has taken in a waiting graph thread, and how many graph
+// threads wait now (for tests).
+long helpersRecruited();
+int graphThreadsWaiting();
 // Runs tasks [0, n) on up to `threads` threads, task i only after every task in after[i] (each
 // with a smaller index) has finished; a free thread takes the first ready task by index.
 // f(i, inner) gets the threads task i may use inside: all of them when it is the only task
-// running and no other is ready, else one. As with parallelTasks, f writes only what task i
+// running and no other is ready, else one (and the graph's waiting threads help its parallelTasks
+// loops later). As with parallelTasks, f writes only what task i
 // owns; the first exception is rethrown after all have stopped.
 void parallelTaskGraph(const std::vector<std::vector<int>>& after, int threads, const std::function<void(int, int)>& f);
 // The threads each of `tasks` parallel tasks gets inside: one when they share the threads, all of
