@@ -356,6 +356,13 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   }
   if (catalogue_parts)
     for (int k = 0; k < ns; ++k) after[static_cast<std::size_t>(ns + 1 + k)].push_back(task_of[static_cast<std::size_t>(k)]);
+  // Then each strategy's figures (RMS, spring ranges, motors, its duty cycle), after the duty
+  // cycle and the strategy's last task.
+  const int fill0 = static_cast<int>(after.size());
+  for (int k = 0; k < ns; ++k)
+    after.push_back({cycle_task, catalogue_parts ? ns + 1 + k : task_of[static_cast<std::size_t>(k)]});
+  std::vector<StrategyRun> runs(static_cast<std::size_t>(ns));
+  const double I_dec = decoupledCrankInertia(m);
   std::vector<OptimiseResult> results(strategies.size());
   std::vector<BuildableChoice> buildable(strategies.size());
   DutyCycleTrace cycle;
@@ -371,6 +378,12 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
       results[static_cast<std::size_t>(k)] = s.none() ? ctx.uncompensated() : optimiseStrategy(ctx, s, inner);
     } else if (task == cycle_task) {
       if (cmp.sized) cycle = traceDutyCycles(m, spec, 1000);
+    } else if (task >= fill0) {
+      const std::size_t k = static_cast<std::size_t>(task - fill0);
+      StrategyRun& run = runs[k];
+      run.result = results[k];
+      run.buildable = std::move(buildable[k]);
+      fillRun(run, m, spec, training, I_dec, cmp, catalogue, cycle);
     } else {
       const int k = task - ns - 1;
       PartsOptions po;
@@ -382,7 +395,6 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
       options.progress("strategies, duty cycle and catalogue parts", ++tasks_done, tasks);
     }
   });
-  const double I_dec = decoupledCrankInertia(m);
   if (cmp.sized) {
     cmp.cycle_ok = cycle.ok;
     cmp.cycle_message = cycle.message;
@@ -399,13 +411,7 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
                               "buildable design's, its parts at their nominal figures and at each corner of their stated tolerances, sized on the "
                               "extremes over them at every step and on the highest RMS of any (a gas spring pushes F + F_R, its friction band, "
                               "while compressed and F while it extends)");
-  for (std::size_t k = 0; k < strategies.size(); ++k) {
-    StrategyRun run;
-    run.result = results[k];
-    run.buildable = std::move(buildable[k]);
-    fillRun(run, m, spec, training, I_dec, cmp, catalogue, cycle);
-    cmp.runs.push_back(run);
-  }
+  for (StrategyRun& run : runs) cmp.runs.push_back(std::move(run));
   // Best: among usable runs within kSimplerMargin (3 %) of the lowest worst case, the one with the
   // fewest parameters (fewer parts to build), then the least added moving mass, then the lower
   // peak, then the earlier in the list (docs/report.md, 2.3). With catalogue parts a strategy
