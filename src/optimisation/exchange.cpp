@@ -251,8 +251,7 @@ std::vector<std::pair<double, Row>> scanViolations(const RowEvaluator& e, const 
   });
   std::vector<std::pair<double, Row>> all;
   for (auto& p : parts) all.insert(all.end(), p.begin(), p.end());
-  for (int i = 0; i < kLegs; ++i)
-    for (int k = 0; k < static_cast<int>(e.theta().theta_rad[static_cast<std::size_t>(i)].size()); ++k) e.violationsAtTheta(i, k, x, tol, all);
+  e.violationsAtThetaPoints(x, tol, all);
   // Partial selection of the worst (deterministic: ties by row order).
   if (all.size() > keep) {
     std::nth_element(all.begin(), all.begin() + static_cast<long>(keep), all.end(), worse);

@@ -1,6 +1,8 @@
 #include "counterpoise/optimisation/optimise.hpp"
 
 #include <algorithm>
+#include <array>
+#include <stdexcept>
 #include <optional>
 #include <chrono>
 #include <cmath>
@@ -142,21 +144,55 @@ void poolStarts(const OptimiseContext& ctx, const RowEvaluator& e, const PoolTor
   const std::vector<Vec6>& lo = tq.lo;
   const PeakSearch box(ctx.platform(), ctx.workspace(), nullptr, nullptr);
   const Vec6 scale = (box.upper() - box.lower()).cwiseMax(1e-12).cwiseInverse();
-  std::vector<std::pair<double, int>> keyed(static_cast<std::size_t>(n));
+  // Each target's m largest keys, ties by the lower index, in one pass over the pool: a heap per
+  // target whose front is the last of its kept (the same set and order as a partial sort).
+  const int m = std::min(n, std::max(64, count));
+  auto before = [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
+    return a.first > b.first || (a.first == b.first && a.second < b.second);
+  };
+  constexpr std::size_t kTargets = 2 * kLegs;
+  for (std::size_t t = 0; t < targets.size(); ++t)
+    if (targets.size() != kTargets || targets[t].leg != static_cast<int>(t / 2) || (targets[t].sign > 0) != (t % 2 == 0))
+      throw std::logic_error("poolStarts: the targets are each motor's upper, then lower torque");
+  std::array<std::vector<std::pair<double, int>>, kTargets> top;
+  for (auto& h : top) h.reserve(static_cast<std::size_t>(m));
+  // A sample enters a full heap only with a key above its front's (a later index loses a tie):
+  // most samples pass none of the twelve thresholds, checked together first.
+  std::array<double, kTargets> threshold;
+  threshold.fill(-std::numeric_limits<double>::infinity());
+  std::array<double, kTargets> key;
+  for (int j = 0; j < n; ++j) {
+    const Vec6& u = up[static_cast<std::size_t>(j)];
+    const Vec6& l = lo[static_cast<std::size_t>(j)];
+    for (int i = 0; i < kLegs; ++i) {
+      key[static_cast<std::size_t>(2 * i)] = u(i);
+      key[static_cast<std::size_t>(2 * i + 1)] = -l(i);
+    }
+    int any = 0;
+    for (std::size_t t = 0; t < kTargets; ++t) any |= key[t] >= threshold[t];
+    if (!any) continue;
+    for (std::size_t t = 0; t < kTargets; ++t) {
+      std::vector<std::pair<double, int>>& h = top[t];
+      const std::pair<double, int> e{key[t], j};
+      if (static_cast<int>(h.size()) < m) {
+        h.push_back(e);
+        std::push_heap(h.begin(), h.end(), before);
+      } else if (before(e, h.front())) {
+        std::pop_heap(h.begin(), h.end(), before);
+        h.back() = e;
+        std::push_heap(h.begin(), h.end(), before);
+      } else {
+        continue;
+      }
+      if (static_cast<int>(h.size()) == m) threshold[t] = h.front().first;
+    }
+  }
   std::vector<int> idx;
   std::vector<Vec6> taken;
   for (std::size_t t = 0; t < targets.size(); ++t) {
-    const Target tg = targets[t];
-    for (int j = 0; j < n; ++j)
-      keyed[static_cast<std::size_t>(j)] = {tg.sign > 0 ? up[static_cast<std::size_t>(j)](tg.leg) : -lo[static_cast<std::size_t>(j)](tg.leg), j};
-    const int m = std::min(n, std::max(64, count));
-    // The m largest keys, ties by the lower index.
-    auto before = [](const std::pair<double, int>& a, const std::pair<double, int>& b) {
-      return a.first > b.first || (a.first == b.first && a.second < b.second);
-    };
-    std::partial_sort(keyed.begin(), keyed.begin() + m, keyed.end(), before);
+    std::sort(top[t].begin(), top[t].end(), before);
     idx.resize(static_cast<std::size_t>(m));
-    for (int k = 0; k < m; ++k) idx[static_cast<std::size_t>(k)] = keyed[static_cast<std::size_t>(k)].second;
+    for (int k = 0; k < m; ++k) idx[static_cast<std::size_t>(k)] = top[t][static_cast<std::size_t>(k)].second;
     taken.clear();
     std::vector<bool> used(static_cast<std::size_t>(m), false);
     for (int k = 0; k < m && static_cast<int>(out[t].size()) < count; ++k) {

@@ -364,7 +364,10 @@ void RowEvaluator::rowsAtTheta(int leg, int point, std::vector<Row>& out) const 
 
 double RowEvaluator::value(const Row& r, const double* x0, double t) const {
   double buf[kMaxParameters];
-  const double* x = at(r.scenario, x0, buf);
+  return valueAtScenario(r, at(r.scenario, x0, buf), t);
+}
+
+double RowEvaluator::valueAtScenario(const Row& r, const double* x, double t) const {
   const Affine a = rowAffine(*this, r);
   double sum = 0;
   forRowBlocks(layout_, r, [&](const ElementBlock& b) { sum += blockFunction<double>(model_, pool_, theta_, r, b, x + b.offset); });
@@ -679,6 +682,22 @@ void RowEvaluator::violationsAtTheta(int leg, int point, const double* x, double
     const double v = value(r, x, 0.0);
     if (v < -tol) out.push_back({-v, r});
   }
+}
+
+void RowEvaluator::violationsAtThetaPoints(const double* x, double tol, std::vector<std::pair<double, Row>>& out) const {
+  std::vector<AtScenario> at;
+  prepare(x, at);
+  std::vector<Row> rows;
+  for (int i = 0; i < kLegs; ++i)
+    for (int k = 0; k < static_cast<int>(theta_.theta_rad[static_cast<std::size_t>(i)].size()); ++k) {
+      rows.clear();
+      rowsAtTheta(i, k, rows);
+      for (const Row& r : rows) {
+        // value()'s arithmetic, the scenario's parameters formed once.
+        const double v = valueAtScenario(r, at[static_cast<std::size_t>(std::max(0, r.scenario))].x.data(), 0.0);
+        if (v < -tol) out.push_back({-v, r});
+      }
+    }
 }
 
 }  // namespace counterpoise

@@ -190,6 +190,8 @@ class RowEvaluator {
   // once for all six legs); appends those below -tol as (violation, row).
   void violationsAtSample(int sample, const double* x, double t, double tol, std::vector<std::pair<double, Row>>& out) const;
   void violationsAtTheta(int leg, int point, const double* x, double tol, std::vector<std::pair<double, Row>>& out) const;
+  // violationsAtTheta at every leg's every theta point, each scenario's parameters formed once.
+  void violationsAtThetaPoints(const double* x, double tol, std::vector<std::pair<double, Row>>& out) const;
 
   // Motor torques (gravity extremes over payload cases plus compensation; with scenarios, the
   // extremes over them too) at a sample.
@@ -225,6 +227,8 @@ class RowEvaluator {
     double lref_m = 0;
   };
   void prepare(const double* x, std::vector<AtScenario>& out) const;
+  // value() at a scenario's parameters (x already transformed).
+  double valueAtScenario(const Row& r, const double* x_scenario, double t) const;
   // The compensation torques at the samples [begin, begin + n), n <= kBlock, leg by leg:
   // tc[leg * kBlock + k] for sample begin + k; each sample's central-spring state through
   // `central` (n entries) when the strategy has one.
