@@ -716,7 +716,7 @@ TEST(OptimiserRows, PoolMotorTorquesEqualTheRowsAndTheCompensationModel) {
 // The scans over a range of samples (RowEvaluator::violationsInRange and motorTorquesInRange: the
 // crank elements leg by leg over blocks of samples, each scenario's parameters and the central
 // reference length formed once) give every row's own value, sample by sample, across the blocks'
-// edges, at the tolerance corners, and at poses added to the pool and in a thinned copy.
+// edges, at the tolerance corners, and at poses added to the pool, in a thinned pool and a copy.
 TEST(OptimiserRows, RangeScansEqualTheRowsSampleBySample) {
   AllElementRows f;
   // Poses as the peak search adds them (here the drawn ones again, in another order): after the
@@ -724,10 +724,11 @@ TEST(OptimiserRows, RangeScansEqualTheRowsSampleBySample) {
   const std::size_t drawn = f.pool.size();
   for (std::size_t k = 0; k < drawn; ++k) f.pool.addPose(f.pool[(7 * k + 3) % drawn].pose);
   const SamplePool thinned = f.pool.thinned(f.pool.size() / 2);
+  const SamplePool copied(f.pool);  // as each optimisation copies the training pool
   ASSERT_GT(f.pool.size(), 2u * RowEvaluator::kBlockSamples);
   for (const bool with_scenarios : {false, true})
-    for (const SamplePool* pool : {static_cast<const SamplePool*>(&f.pool), &thinned}) {
-      SCOPED_TRACE(std::string(with_scenarios ? "with scenarios" : "without scenarios") + (pool == &thinned ? ", thinned" : ""));
+    for (const SamplePool* pool : {static_cast<const SamplePool*>(&f.pool), &thinned, &copied}) {
+      SCOPED_TRACE(std::string(with_scenarios ? "with scenarios" : "without scenarios") + (pool == &thinned ? ", thinned" : pool == &copied ? ", copied" : ""));
       const RowEvaluator eval(f.model, f.layout, *pool, f.th, RowScales{0.04, 0.05}, with_scenarios ? f.scenarios : std::vector<ToleranceScenario>{});
       const std::vector<double> x = f.at(0.43);
       const int n = static_cast<int>(pool->size()), begin = 3, end = n - 1;

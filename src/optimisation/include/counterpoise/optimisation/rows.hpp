@@ -35,7 +35,12 @@ class SamplePool {
   // A copy keeps room for the poses its owner's peak search adds (addPose) without moving it all.
   SamplePool(const SamplePool& o) : platform_(o.platform_), wrench_map_(o.wrench_map_) {
     reserve(o.samples_.size() + kAddedRoom);
-    for (const PoolSample& p : o.samples_) push(p);
+    samples_.assign(o.samples_.begin(), o.samples_.end());
+    for (std::size_t i = 0; i < static_cast<std::size_t>(kLegs); ++i) {
+      theta_[i].assign(o.theta_[i].begin(), o.theta_[i].end());
+      cos_[i].assign(o.cos_[i].begin(), o.cos_[i].end());
+      sin_[i].assign(o.sin_[i].begin(), o.sin_[i].end());
+    }
   }
   SamplePool(SamplePool&&) = default;
   static constexpr std::size_t kAddedRoom = 256;
