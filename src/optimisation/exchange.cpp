@@ -113,22 +113,27 @@ void parallelTasks(int n, int threads, const std::function<void(int)>& f) {
   // A free graph thread joins when there is an index left for it.
   std::function<void()> recruit = [&] {
     if (next.load() >= n || failed || !idleThreads().take()) return;
-    ++g_helpers_recruited;
     const std::lock_guard<std::mutex> lock(hm);
-    helpers.emplace_back([&] {
-      try {
-        for (int i = next++; i < n && !failed; i = next++) {
-          recruit();
-          f(i);
-          if (idleThreads().overLent()) break;
+    try {
+      helpers.emplace_back([&] {
+        try {
+          for (int i = next++; i < n && !failed; i = next++) {
+            recruit();
+            f(i);
+            if (idleThreads().overLent()) break;
+          }
+        } catch (...) {
+          const std::lock_guard<std::mutex> el(hm);
+          helper_errors.push_back(std::current_exception());
+          failed = true;
         }
-      } catch (...) {
-        const std::lock_guard<std::mutex> el(hm);
-        helper_errors.push_back(std::current_exception());
-        failed = true;
-      }
-      idleThreads().giveBack();
-    });
+        idleThreads().giveBack();
+      });
+    } catch (...) {
+      idleThreads().giveBack();  // no thread to be had: the loop goes on without the help
+      return;
+    }
+    ++g_helpers_recruited;
   };
   std::exception_ptr own_error;
   try {
