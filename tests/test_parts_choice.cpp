@@ -106,6 +106,21 @@ TEST(PartsChoice, TorsionChoiceIsTheBruteForceBestOverASmallCatalogue) {
   });
 }
 
+// Parts with the same figures (a left- and a right-hand wound spring of one series) are solved
+// once by the chooser; parts that differ in one figure alone are not. Here "soft~twin" has the
+// best part's figures, and "sof-limited" (ranked before soft: the same rate, the lower id)
+// differs from soft in its torque limit alone, which binds; each meets its own brute-force
+// optimum, and the best part keeps its own worst case.
+TEST(PartsChoice, TwinPartsShareASolveAndAPartDifferingInOneFigureGetsItsOwn) {
+  PartCatalogues small;
+  small.torsion = {torsionPart("sof-limited", 0.006, 300, 0.009), torsionPart("soft", 0.006, 300), torsionPart("soft~twin", 0.006, 300),
+                   torsionPart("mid", 0.010, 300), torsionPart("stiff", 0.016, 300)};
+  expectChoiceIsTheBruteForceBest("torsion", small, 5, [&](const DesignSpec& spec, std::size_t k, std::string& id) {
+    id = small.torsion[k].id;
+    return withTorsionPart(spec, small.torsion[k]);
+  });
+}
+
 TEST(PartsChoice, ExtensionChoiceIsTheBruteForceBestOverASmallCatalogue) {
   // Three real springs: the seed's ideal extension spring is nearly a constant 0.8 N pull.
   const PartCatalogues all = builtinPartCatalogues();

@@ -467,6 +467,37 @@ DesignSpec withExtensionPart(const DesignSpec& spec, const ExtensionPart& part) 
   return s;
 }
 
+namespace {
+
+// Every figure the with*Part functions above give a design: two candidates equal in them (a
+// left- and a right-hand wound spring of one series) are one design, solved once.
+std::vector<double> partFigures(const DesignSpec& spec) {
+  std::vector<double> f;
+  const auto add = [&f](const Bound& b) { f.insert(f.end(), {b.lo, b.hi}); };
+  const auto opt = [&f](const std::optional<double>& v) { f.insert(f.end(), {v ? 1.0 : 0.0, v.value_or(0.0)}); };
+  const CompensationSpec& c = *spec.compensation;
+  if (c.torsion) {
+    add(c.torsion->bounds.stiffness_Nm_per_rad);
+    opt(c.torsion->max_deflection_rad);
+    opt(c.torsion->max_torque_Nm);
+  }
+  if (c.extension) {
+    add(c.extension->bounds.stiffness_N_per_m);
+    add(c.extension->bounds.free_length_m);
+    add(c.extension->bounds.initial_tension_N);
+    f.push_back(c.extension->max_extension_m);
+  }
+  if (c.central) {
+    add(c.central->bounds.preload_N);
+    add(c.central->bounds.stiffness_N_per_m);
+    opt(c.central->reference_length_m);
+    f.insert(f.end(), {c.central->min_length_m, c.central->max_length_m});
+  }
+  return f;
+}
+
+}  // namespace
+
 BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& ideal, const PartCatalogues& cats, const PartsOptions& options) {
   BuildableChoice c;
   const Strategy& s = ideal.strategy;
@@ -595,13 +626,31 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
       }
   c.candidates = static_cast<int>(cands.size());
 
-  // Rank: a warm re-solve on the training samples each, in parallel.
+  // Rank: a warm re-solve on the training samples each, in parallel; a candidate with an earlier
+  // one's figures takes its results.
+  std::vector<int> same_as(cands.size());
+  std::vector<int> distinct;
+  {
+    std::vector<std::vector<double>> figures;
+    for (const Candidate& cd : cands) figures.push_back(partFigures(*cd.spec));
+    for (std::size_t q = 0; q < cands.size(); ++q) {
+      same_as[q] = static_cast<int>(q);
+      for (std::size_t p = 0; p < q; ++p)
+        if (figures[p] == figures[q]) {
+          same_as[q] = static_cast<int>(p);
+          break;
+        }
+      if (same_as[q] == static_cast<int>(q)) distinct.push_back(static_cast<int>(q));
+    }
+  }
   const int threads = options.threads > 0 ? options.threads : ctx.threads();
-  parallelTasks(static_cast<int>(cands.size()), threads, [&](int q) {
+  parallelTasks(static_cast<int>(distinct.size()), threads, [&](int u) {
     throwIfInterrupted();
-    Candidate& cd = cands[static_cast<std::size_t>(q)];
+    Candidate& cd = cands[static_cast<std::size_t>(distinct[static_cast<std::size_t>(u)])];
     cd.refit = refitOnTraining(ctx, s, *cd.spec, ideal.params, 1);
   });
+  for (std::size_t q = 0; q < cands.size(); ++q)
+    if (same_as[q] != static_cast<int>(q)) cands[q].refit = cands[static_cast<std::size_t>(same_as[q])].refit;
   std::vector<int> ok;
   for (int q = 0; q < static_cast<int>(cands.size()); ++q)
     if (cands[static_cast<std::size_t>(q)].refit.ok) ok.push_back(q);
@@ -630,11 +679,25 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
   // The full runs are independent: in parallel, one thread each, then taken in ranking order.
   const int runs = static_cast<int>(std::min<std::size_t>(ok.size(), static_cast<std::size_t>(std::max(1, options.full_runs))));
   std::vector<OptimiseResult> full(static_cast<std::size_t>(runs));
-  parallelTasks(runs, threads, [&](int k) {
+  std::vector<int> full_same(static_cast<std::size_t>(runs)), full_distinct;  // as for the refits
+  for (int k = 0; k < runs; ++k) {
+    full_same[static_cast<std::size_t>(k)] = k;
+    for (int p = 0; p < k; ++p)
+      if (same_as[static_cast<std::size_t>(ok[static_cast<std::size_t>(p)])] == same_as[static_cast<std::size_t>(ok[static_cast<std::size_t>(k)])]) {
+        full_same[static_cast<std::size_t>(k)] = p;
+        break;
+      }
+    if (full_same[static_cast<std::size_t>(k)] == k) full_distinct.push_back(k);
+  }
+  const int distinct_runs = static_cast<int>(full_distinct.size());
+  parallelTasks(distinct_runs, threads, [&](int u) {
     throwIfInterrupted();
+    const int k = full_distinct[static_cast<std::size_t>(u)];
     Candidate& cd = cands[static_cast<std::size_t>(ok[static_cast<std::size_t>(k)])];
-    full[static_cast<std::size_t>(k)] = optimiseStrategy(ctx, s, threadsPerTask(threads, runs), cd.spec.get(), &cd.refit.params);
+    full[static_cast<std::size_t>(k)] = optimiseStrategy(ctx, s, threadsPerTask(threads, distinct_runs), cd.spec.get(), &cd.refit.params);
   });
+  for (int k = 0; k < runs; ++k)
+    if (full_same[static_cast<std::size_t>(k)] != k) full[static_cast<std::size_t>(k)] = full[static_cast<std::size_t>(full_same[static_cast<std::size_t>(k)])];
   for (std::size_t k = 0; k < full.size(); ++k) {
     Candidate& cd = cands[static_cast<std::size_t>(ok[k])];
     OptimiseResult r = std::move(full[k]);
