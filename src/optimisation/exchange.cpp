@@ -110,18 +110,17 @@ void parallelTasks(int n, int threads, const std::function<void(int)>& f) {
   std::mutex hm;
   std::vector<std::thread> helpers;
   std::vector<std::exception_ptr> helper_errors;
+  // Takes the next index and runs it until none is left; a helper also leaves when the graph
+  // wants its thread back.
+  std::function<void(bool)> run_indices;
   // A free graph thread joins when there is an index left for it.
-  std::function<void()> recruit = [&] {
+  const std::function<void()> recruit = [&] {
     if (next.load() >= n || failed || !idleThreads().take()) return;
     const std::lock_guard<std::mutex> lock(hm);
     try {
       helpers.emplace_back([&] {
         try {
-          for (int i = next++; i < n && !failed; i = next++) {
-            recruit();
-            f(i);
-            if (idleThreads().overLent()) break;
-          }
+          run_indices(true);
         } catch (...) {
           const std::lock_guard<std::mutex> el(hm);
           helper_errors.push_back(std::current_exception());
@@ -135,21 +134,19 @@ void parallelTasks(int n, int threads, const std::function<void(int)>& f) {
     }
     ++g_helpers_recruited;
   };
+  run_indices = [&](bool helper) {
+    for (int i = next++; i < n && !failed; i = next++) {
+      recruit();
+      f(i);
+      if (helper && idleThreads().overLent()) break;
+    }
+  };
   std::exception_ptr own_error;
   try {
-    if (threads <= 1) {
-      for (int i = next++; i < n && !failed; i = next++) {
-        recruit();
-        f(i);
-      }
-    } else {
-      onThreads(threads, [&](int) {
-        for (int i = next++; i < n && !failed; i = next++) {
-          recruit();
-          f(i);
-        }
-      }, failed);
-    }
+    if (threads <= 1)
+      run_indices(false);
+    else
+      onThreads(threads, [&](int) { run_indices(false); }, failed);
   } catch (...) {
     own_error = std::current_exception();
     failed = true;

@@ -529,13 +529,6 @@ void RowEvaluator::centralHessians(const std::map<CentralKey, CentralWeights>& w
       if (const double h = sum[static_cast<std::size_t>(i * kAd + j)]; h != 0) hess.push_back({{c->offset + i, c->offset + j}, h});
 }
 
-double RowEvaluator::compensationTorque(int sample, int leg, const double* x) const {
-  double sum = 0;
-  const Row r{RowKind::TorqueUpper, sample, leg};
-  forRowBlocks(layout_, r, [&](const ElementBlock& b) { sum += blockFunction<double>(model_, pool_, theta_, r, b, x + b.offset); });
-  return sum;
-}
-
 void RowEvaluator::prepare(const double* x, std::vector<AtScenario>& out) const {
   out.resize(scenario_ids_.size());
   const ElementBlock* c = layout_.centralBlock();
@@ -628,11 +621,6 @@ void RowEvaluator::compensationTorquesBlock(int begin, int n, const AtScenario& 
     }
 }
 
-void RowEvaluator::violationsAtSample(int sample, const double* x, double t, double tol,
-                                      std::vector<std::pair<double, Row>>& out) const {
-  violationsInRange(sample, sample + 1, x, t, tol, out);
-}
-
 void RowEvaluator::violationsInRange(int begin, int end, const double* x, double t, double tol,
                                      std::vector<std::pair<double, Row>>& out) const {
   const double ts = scales_.torque_Nm;
@@ -671,16 +659,6 @@ void RowEvaluator::violationsInRange(int begin, int end, const double* x, double
           }
       }
     }
-  }
-}
-
-void RowEvaluator::violationsAtTheta(int leg, int point, const double* x, double tol,
-                                     std::vector<std::pair<double, Row>>& out) const {
-  std::vector<Row> rows;
-  rowsAtTheta(leg, point, rows);
-  for (const Row& r : rows) {
-    const double v = value(r, x, 0.0);
-    if (v < -tol) out.push_back({-v, r});
   }
 }
 

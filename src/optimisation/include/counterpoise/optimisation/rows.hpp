@@ -191,23 +191,18 @@ class RowEvaluator {
   using CentralKey = std::pair<int, int>;
   void centralHessians(const std::map<CentralKey, CentralWeights>& weights, const double* x,
                        std::vector<std::pair<std::pair<int, int>, double>>& hess) const;
-  // Every row at a sample (or theta point), values computed once per sample (the central wrench
-  // once for all six legs); appends those below -tol as (violation, row).
-  void violationsAtSample(int sample, const double* x, double t, double tol, std::vector<std::pair<double, Row>>& out) const;
-  void violationsAtTheta(int leg, int point, const double* x, double tol, std::vector<std::pair<double, Row>>& out) const;
-  // violationsAtTheta at every leg's every theta point, each scenario's parameters formed once.
+  // Every row at the samples [begin, end), and at every leg's every theta point, whose value is
+  // below -tol, appended as (violation, row): each row's value() to the bit, with what depends on
+  // the parameters alone (each scenario's parameters, the central spring's reference length)
+  // formed once, and the central wrench once per sample for all six legs.
+  void violationsInRange(int begin, int end, const double* x, double t, double tol, std::vector<std::pair<double, Row>>& out) const;
   void violationsAtThetaPoints(const double* x, double tol, std::vector<std::pair<double, Row>>& out) const;
 
   // Motor torques (gravity extremes over payload cases plus compensation; with scenarios, the
-  // extremes over them too) at a sample.
+  // extremes over them too) at a sample, and over the samples [begin, end) with the parameters'
+  // own quantities formed once (upper_Nm[j - begin] for sample j).
   void motorTorques(int sample, const double* x, Vec6& upper_Nm, Vec6& lower_Nm) const;
-  // The same and violationsAtSample over the samples [begin, end), with what depends on the
-  // parameters alone (each scenario's parameters, the central spring's reference length) formed
-  // once for the range: the same numbers as sample by sample. upper_Nm[j - begin] for sample j.
   void motorTorquesInRange(int begin, int end, const double* x, Vec6* upper_Nm, Vec6* lower_Nm) const;
-  void violationsInRange(int begin, int end, const double* x, double t, double tol, std::vector<std::pair<double, Row>>& out) const;
-  // Compensation torque of leg `leg` at a sample, at the parameters as they are.
-  double compensationTorque(int sample, int leg, const double* x) const;
   // The most flat parameters a scenario transform handles (six sets of every crank element and
   // the central one need 6 * (2 + 7 + 3) + 8 = 80).
   static constexpr int kMaxParameters = 96;
