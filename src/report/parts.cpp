@@ -496,6 +496,24 @@ std::vector<double> partFigures(const DesignSpec& spec) {
   return f;
 }
 
+// For each of n items the first item equal to it (itself when none before is), and the items
+// that are their own first: the ones to solve.
+struct FirstOfEqual {
+  std::vector<int> same_as, distinct;
+};
+template <class Eq>
+FirstOfEqual firstOfEqual(int n, Eq equal) {
+  FirstOfEqual r;
+  for (int q = 0; q < n; ++q) {
+    int first = q;
+    for (int p = 0; p < q && first == q; ++p)
+      if (equal(p, q)) first = p;
+    r.same_as.push_back(first);
+    if (first == q) r.distinct.push_back(q);
+  }
+  return r;
+}
+
 }  // namespace
 
 BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& ideal, const PartCatalogues& cats, const PartsOptions& options) {
@@ -628,21 +646,13 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
 
   // Rank: a warm re-solve on the training samples each, in parallel; a candidate with an earlier
   // one's figures takes its results.
-  std::vector<int> same_as(cands.size());
-  std::vector<int> distinct;
-  {
-    std::vector<std::vector<double>> figures;
-    for (const Candidate& cd : cands) figures.push_back(partFigures(*cd.spec));
-    for (std::size_t q = 0; q < cands.size(); ++q) {
-      same_as[q] = static_cast<int>(q);
-      for (std::size_t p = 0; p < q; ++p)
-        if (figures[p] == figures[q]) {
-          same_as[q] = static_cast<int>(p);
-          break;
-        }
-      if (same_as[q] == static_cast<int>(q)) distinct.push_back(static_cast<int>(q));
-    }
-  }
+  std::vector<std::vector<double>> figures;
+  for (const Candidate& cd : cands) figures.push_back(partFigures(*cd.spec));
+  const FirstOfEqual same = firstOfEqual(static_cast<int>(cands.size()), [&](int p, int q) {
+    return figures[static_cast<std::size_t>(p)] == figures[static_cast<std::size_t>(q)];
+  });
+  const std::vector<int>& same_as = same.same_as;
+  const std::vector<int>& distinct = same.distinct;
   const int threads = options.threads > 0 ? options.threads : ctx.threads();
   parallelTasks(static_cast<int>(distinct.size()), threads, [&](int u) {
     throwIfInterrupted();
@@ -679,16 +689,11 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
   // The full runs are independent: in parallel, one thread each, then taken in ranking order.
   const int runs = static_cast<int>(std::min<std::size_t>(ok.size(), static_cast<std::size_t>(std::max(1, options.full_runs))));
   std::vector<OptimiseResult> full(static_cast<std::size_t>(runs));
-  std::vector<int> full_same(static_cast<std::size_t>(runs)), full_distinct;  // as for the refits
-  for (int k = 0; k < runs; ++k) {
-    full_same[static_cast<std::size_t>(k)] = k;
-    for (int p = 0; p < k; ++p)
-      if (same_as[static_cast<std::size_t>(ok[static_cast<std::size_t>(p)])] == same_as[static_cast<std::size_t>(ok[static_cast<std::size_t>(k)])]) {
-        full_same[static_cast<std::size_t>(k)] = p;
-        break;
-      }
-    if (full_same[static_cast<std::size_t>(k)] == k) full_distinct.push_back(k);
-  }
+  const FirstOfEqual same_full = firstOfEqual(runs, [&](int p, int q) {
+    return same_as[static_cast<std::size_t>(ok[static_cast<std::size_t>(p)])] == same_as[static_cast<std::size_t>(ok[static_cast<std::size_t>(q)])];
+  });
+  const std::vector<int>& full_same = same_full.same_as;
+  const std::vector<int>& full_distinct = same_full.distinct;
   const int distinct_runs = static_cast<int>(full_distinct.size());
   parallelTasks(distinct_runs, threads, [&](int u) {
     throwIfInterrupted();
