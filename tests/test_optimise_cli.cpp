@@ -232,39 +232,51 @@ TEST(OptimiseCli, ExtensionSpringsStayAtOrAboveTheCataloguesSoftestRate) {
       EXPECT_TRUE(j["rate_floor"].is_null());
     }
   }
-  // per_pair sharing: no crank spring is sought in the catalogue, so it sets no floor either.
+  // per_pair sharing: one catalogue spring serves every pair, so the floor holds there too.
   json d = seedJson();
   d["compensation"]["sharing"] = "per_pair";
   const CliRun pp = run({"optimise", writeTemp("cp_floor_per_pair.json", d.dump(2)), "--strategy", "extension", "--samples", "2000", "--json", "--quiet"});
   ASSERT_EQ(pp.code, 0) << pp.err;
   const json jp = json::parse(pp.out);
-  EXPECT_TRUE(jp["rate_floor"].is_null()) << jp["rate_floor"];
+  ASSERT_TRUE(jp["rate_floor"].is_string()) << jp["rate_floor"];
+  EXPECT_NE(jp["rate_floor"].get<std::string>().find("mcmaster-9654K413"), std::string::npos);
 }
 
 TEST(OptimiseCli, TheBuildableDesignIsWrittenAndReproducesItsWorstCase) {
   // --parts catalogue (the default): --out writes the design with the catalogue spring, and its
-  // worst case is what `torque` gives at its worst pose.
-  const std::string out = ::testing::TempDir() + "/cp_opt_buildable.json";
-  const CliRun r = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "torsion", "--samples", "2000", "--out", out, "--json", "--quiet"});
-  ASSERT_EQ(r.code, 0) << r.err;
-  const json j = json::parse(r.out);
-  EXPECT_EQ(j["parts_choice"], "catalogue");
-  ASSERT_TRUE(j["buildable"].is_object());
-  const json& b = j["buildable"];
-  ASSERT_TRUE(b["evaluated"].get<bool>()) << b["note"];
-  EXPECT_EQ(j["design_written"], "buildable");
-  ASSERT_EQ(b["parts"].size(), 1u);
-  EXPECT_EQ(b["parts"][0]["element"], "torsion_spring");
-  const double k = b["parts"][0]["rate_Nm_per_rad"];
-  EXPECT_EQ(b["parameters"]["torsion_spring.stiffness_Nm_per_rad"]["value"].get<double>(), k);
-  const double worst = b["peak_torque_Nm"]["worst_case"];
-  EXPECT_GE(worst, j["peak_torque_Nm"]["worst_case"].get<double>() * (1 - 1e-4));
-  const json d = json::parse(readTextFile(out));
-  EXPECT_EQ(d["compensation"]["installed"]["torsion_spring"][0]["stiffness_Nm_per_rad"].get<double>(), k);
-  const CliRun t = run({"torque", out, "--pose", b["worst_pose"]["pose"], "--payload", b["worst_pose"]["payload"], "--json"});
-  ASSERT_EQ(t.code, 0) << t.err;
-  const json tj = json::parse(t.out);
-  EXPECT_NEAR(tj["peak_torque_Nm"].get<double>(), worst, 1e-9 * worst);
+  // worst case is what `torque` gives at its worst pose. With per_pair sharing one part serves
+  // every pair: each of the three installed sets has its rate, each its own neutral angle.
+  for (const char* sharing : {"all", "per_pair"}) {
+    SCOPED_TRACE(sharing);
+    json design = seedJson();
+    design["compensation"]["sharing"] = sharing;
+    const std::string in = writeTemp(std::string("cp_opt_buildable_in_") + sharing + ".json", design.dump(2));
+    const std::string out = ::testing::TempDir() + "/cp_opt_buildable_" + sharing + ".json";
+    const CliRun r = run({"optimise", in, "--strategy", "torsion", "--samples", "2000", "--out", out, "--json", "--quiet"});
+    ASSERT_EQ(r.code, 0) << r.err;
+    const json j = json::parse(r.out);
+    EXPECT_EQ(j["parts_choice"], "catalogue");
+    ASSERT_TRUE(j["buildable"].is_object());
+    const json& b = j["buildable"];
+    ASSERT_TRUE(b["evaluated"].get<bool>()) << b["note"];
+    EXPECT_EQ(j["design_written"], "buildable");
+    ASSERT_EQ(b["parts"].size(), 1u);
+    EXPECT_EQ(b["parts"][0]["element"], "torsion_spring");
+    const double k = b["parts"][0]["rate_Nm_per_rad"];
+    const double worst = b["peak_torque_Nm"]["worst_case"];
+    EXPECT_GE(worst, j["peak_torque_Nm"]["worst_case"].get<double>() * (1 - 1e-4));
+    const json d = json::parse(readTextFile(out));
+    const json& sets = d["compensation"]["installed"]["torsion_spring"];
+    ASSERT_EQ(sets.size(), std::string(sharing) == "all" ? 1u : 3u);
+    for (const json& set : sets) EXPECT_EQ(set["stiffness_Nm_per_rad"].get<double>(), k);
+    if (sets.size() > 1) {
+      EXPECT_NE(sets[0]["neutral_angle"].get<double>(), sets[1]["neutral_angle"].get<double>());
+    }
+    const CliRun t = run({"torque", out, "--pose", b["worst_pose"]["pose"], "--payload", b["worst_pose"]["payload"], "--json"});
+    ASSERT_EQ(t.code, 0) << t.err;
+    const json tj = json::parse(t.out);
+    EXPECT_NEAR(tj["peak_torque_Nm"].get<double>(), worst, 1e-9 * worst);
+  }
   // --parts ideal: no buildable design, and the text says so.
   const CliRun i = run({"optimise", repoPath("designs/seed-6rss.json"), "--strategy", "torsion", "--samples", "2000", "--parts", "ideal", "--quiet"});
   ASSERT_EQ(i.code, 0) << i.err;

@@ -125,6 +125,37 @@ TEST(Parts, NearestExtensionPartsFilterByFreeLengthAndTravelAndRankByForce) {
   EXPECT_TRUE((near[0]->id == "exact" && near[1]->id == "shifted") || (near[0]->id == "shifted" && near[1]->id == "exact"));
 }
 
+// One part for two sets (per_pair or per_leg sharing) is ranked by its larger miss. Set A: 50 N/m,
+// 0.5 N, travel 10-30 mm (1.0-2.0 N); set B: 100 N/m (1.5-3.5 N). Placed at its best, by hand:
+// part "a" misses B by 0.5 N of 3.5 (0.143); "b" misses A by 0.5 N of 2 at x0 = 0 (0.25); "mid"
+// (75 N/m) misses A by 0.25 N of 2 (0.125) and B by 0.25 N of 3.5 (0.071): the nearest to both.
+TEST(Parts, NearestExtensionPartForSeveralSetsIsRankedByItsLargestMiss) {
+  const PartsFixture f(200);
+  const ExtensionSpringSpec design = *f.spec.compensation->extension;
+  auto part = [](const std::string& id, double k) {
+    ExtensionPart p;
+    p.id = id;
+    p.rate_N_per_m = k;
+    p.initial_tension_N = 0.5;
+    p.free_length_m = 0.03;
+    p.max_extension_m = 0.05;
+    p.max_load_N = 0.5 + k * 0.05;
+    return p;
+  };
+  const std::vector<ExtensionPart> parts = {part("a", 50), part("b", 100), part("mid", 75)};
+  ExtensionParams a{}, b{};
+  a.stiffness_N_per_m = 50;
+  b.stiffness_N_per_m = 100;
+  for (ExtensionParams* e : {&a, &b}) e->initial_tension_N = 0.5, e->free_length_m = 0.03;
+  const std::vector<const ExtensionPart*> both = nearestExtensionParts(parts, design, std::vector<ExtensionTravel>{{a, 0.010, 0.030}, {b, 0.010, 0.030}}, 3);
+  ASSERT_EQ(both.size(), 3u);
+  EXPECT_EQ(both[0]->id, "mid");
+  EXPECT_EQ(both[1]->id, "a");
+  EXPECT_EQ(both[2]->id, "b");
+  // Set A alone: its exact part first.
+  EXPECT_EQ(nearestExtensionParts(parts, design, a, 0.010, 0.030, 1).at(0)->id, "a");
+}
+
 
 TEST(Parts, TheGasSpringCatalogueReadsAndOnlyPartsWithAProgressionAreModelled) {
   const PartCatalogues c = builtinPartCatalogues();

@@ -25,8 +25,10 @@ using nlohmann::json;
 // is then optimised from scratch on its own context; the best by worst case must be the chosen one,
 // with the same worst case.
 template <class Pin>
-void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const PartCatalogues& small, std::size_t count, Pin pin) {
-  const PartsFixture f;
+void expectChoiceIsTheBruteForceBest(const std::string& strategy_name, const PartCatalogues& small, std::size_t count, Pin pin,
+                                     Sharing sharing = Sharing::All) {
+  PartsFixture f;
+  f.spec.compensation->sharing = sharing;
   const Strategy s = PartsFixture::strategy(strategy_name);
   OptimiseOptions o;
   OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
@@ -145,30 +147,34 @@ TEST(PartsChoice, APartThatCannotDeflectAcrossTheSwingGivesNoBuildableDesign) {
   EXPECT_NE(b.note.find("none of the 1 nearest catalogue parts fits"), std::string::npos) << b.note;
 }
 
-// Crank springs that differ between motors (per_pair) are not searched for in the catalogue: the
-// choice says so (not_searched, shown as "n/s"), distinct from "no part fits", and the comparison's
-// note gives the reason rather than "no catalogue part fits".
-TEST(PartsChoice, PerPairCrankSpringsAreNotSearchedAndSaySo) {
-  PartsFixture f(500);
-  f.spec.compensation->sharing = Sharing::PerPair;
-  OptimiseOptions o;
-  o.search = false;
-  OptimiseContext ctx(f.platform, f.spec, f.samples, f.sampling, o);
-  const OptimiseResult r = optimiseStrategy(ctx, PartsFixture::strategy("torsion"));
-  ASSERT_TRUE(r.summary.IsSolutionUsable());
-  StrategyRun run;
-  run.result = r;
-  run.buildable = chooseBuildable(ctx, r, builtinPartCatalogues());
-  EXPECT_TRUE(run.buildable.needed);
-  EXPECT_FALSE(run.buildable.evaluated);
-  EXPECT_TRUE(run.buildable.not_searched);
-  EXPECT_EQ(buildableCell(run, 4), "n/s");
-  Comparison c;
-  c.catalogue_parts = true;
-  c.runs = {run};
-  const std::string note = unbuildableNote(c);
-  EXPECT_EQ(note.find("no catalogue part fits"), std::string::npos) << note;
-  EXPECT_NE(note.find("the catalogue is searched only for one set shared by all (sharing \"all\"), so no part was sought: torsion"), std::string::npos) << note;
+// Crank springs that differ between motors (per_pair): one part number serves every pair, each
+// pair's mounting re-optimised around it; the same brute force (each part pinned, the per_pair
+// design optimised from scratch) picks the same part, with the same worst case.
+TEST(PartsChoice, PerPairTorsionChoiceIsTheBruteForceBestOverASmallCatalogue) {
+  PartCatalogues small;
+  small.torsion = {torsionPart("soft", 0.006, 300), torsionPart("mid", 0.010, 300), torsionPart("stiff", 0.016, 300)};
+  expectChoiceIsTheBruteForceBest(
+      "torsion", small, 3,
+      [&](const DesignSpec& spec, std::size_t k, std::string& id) {
+        id = small.torsion[k].id;
+        return withTorsionPart(spec, small.torsion[k]);
+      },
+      Sharing::PerPair);
+}
+
+// One part for several sets is the one nearest to all of them: by its largest distance from a
+// set's ideal rate, so a part between two sets' rates beats one that matches a set exactly.
+TEST(PartsChoice, OnePartForSeveralSetsIsTheOneNearestToAll) {
+  const std::vector<TorsionPart> parts = {torsionPart("a", 0.004, 300), torsionPart("b", 0.006, 300), torsionPart("c", 0.009, 300)};
+  // Sets at 0.004 and 0.009: b is within log(1.5) of both; a and c are log(2.25) from the other.
+  const std::vector<const TorsionPart*> near = nearestTorsionParts(parts, std::vector<double>{0.004, 0.009, 0.009}, 3);
+  ASSERT_EQ(near.size(), 3u);
+  EXPECT_EQ(near[0]->id, "b");
+  // One set alone: the exact match first, as before.
+  EXPECT_EQ(nearestTorsionParts(parts, 0.009, 1).at(0)->id, "c");
+  // Sets whose ideal has no rate ask nothing; none with a rate asks for no part.
+  EXPECT_EQ(nearestTorsionParts(parts, std::vector<double>{0.0, 0.004}, 1).at(0)->id, "a");
+  EXPECT_TRUE(nearestTorsionParts(parts, std::vector<double>{0.0, 0.0}, 1).empty());
 }
 
 TEST(PartsChoice, AnElementThatIsNotNeededGetsNoPart) {
@@ -206,8 +212,11 @@ TEST(PartsChoice, CentralGasSpringChoiceIsTheBruteForceBestOverASmallCatalogue) 
 // angle optimised over 0.9 k and 1.1 k at once, is evaluated at each. Each corner's worst case is checked against the torques computed directly
 // (gravity from the sampler, the spring's k (theta - theta0)) at the nominal worst pose, where it
 // can only be higher, and over fresh poses, where it must not be exceeded.
-TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) {
-  const PartsFixture f;
+// With per_pair sharing each pair's neutral angle is its own (the corners pin each set at its own
+// values): the same checks with each leg's theta0 from its pair.
+void expectToleranceCornersBoundTheTorque(Sharing sharing) {
+  PartsFixture f;
+  f.spec.compensation->sharing = sharing;
   TorsionPart part = torsionPart("tol", 0.010, 300);
   part.rate_tolerance_percent = 10;
   const BuildableChoice b = torsionChoiceFromOne(f, part);
@@ -215,7 +224,13 @@ TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) {
   ASSERT_EQ(b.corners.size(), 2u);
   EXPECT_EQ(b.corners[0].factors, std::vector<double>{0.9});
   EXPECT_EQ(b.corners[1].factors, std::vector<double>{1.1});
-  const double theta0 = b.result.params.torsion[0].neutral_angle_rad;
+  const std::size_t sets = b.result.params.torsion.size();
+  ASSERT_EQ(sets, sharing == Sharing::All ? 1u : 3u);
+  Vec6 theta0;
+  for (int i = 0; i < kLegs; ++i) theta0(i) = b.result.params.torsion[sets == 1 ? 0 : static_cast<std::size_t>(i / 2)].neutral_angle_rad;
+  if (sets > 1) {
+    EXPECT_NE(theta0(0), theta0(2));  // the pairs' mountings differ (the seed's box is not three-fold symmetric)
+  }
   WorkspaceSamples fresh;
   {
     SampleOptions so = f.sampling;
@@ -227,8 +242,6 @@ TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) {
   for (const ToleranceCorner& k : b.corners) {
     ASSERT_TRUE(k.usable) << k.status;
     top = std::max(top, k.worst_case_Nm);
-    CompensationParams p = b.result.params;
-    p.torsion[0].stiffness_Nm_per_rad = 0.010 * k.factors[0];
     // At the nominal worst pose, with this corner's rate.
     const Pose& wp = b.result.worst.pose;
     PoseData d;
@@ -237,7 +250,7 @@ TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) {
     double at_worst = 0;
     for (int load = 0; load < static_cast<int>(f.platform.loads.size()); ++load) {
       const Vec6 g = exactGravityTorques(f.platform, d, wp, load);
-      for (int i = 0; i < kLegs; ++i) at_worst = std::max(at_worst, std::abs(g(i) + 0.010 * k.factors[0] * (theta(i) - theta0)));
+      for (int i = 0; i < kLegs; ++i) at_worst = std::max(at_worst, std::abs(g(i) + 0.010 * k.factors[0] * (theta(i) - theta0(i))));
     }
     EXPECT_GE(k.worst_case_Nm, at_worst * (1 - 1e-12)) << k.label;
     // Over fresh poses.
@@ -246,7 +259,7 @@ TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) {
       for (int load = 0; load < fresh.loads; ++load) {
         const Vec6& g = fresh.torque_Nm[j * static_cast<std::size_t>(fresh.loads) + static_cast<std::size_t>(load)];
         for (int i = 0; i < kLegs; ++i)
-          fresh_max = std::max(fresh_max, std::abs(g(i) + 0.010 * k.factors[0] * (fresh.samples[j].theta_rad(i) - theta0)));
+          fresh_max = std::max(fresh_max, std::abs(g(i) + 0.010 * k.factors[0] * (fresh.samples[j].theta_rad(i) - theta0(i))));
       }
     EXPECT_LE(fresh_max, k.worst_case_Nm * (1 + 1e-9)) << k.label;
   }
@@ -263,6 +276,9 @@ TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) {
   // The nominal figures are the corners' midpoint: no higher than the corners.
   EXPECT_LE(b.nominal_worst_case_Nm, b.tolerance_worst_case_Nm * (1 + 1e-9));
 }
+
+TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRate) { expectToleranceCornersBoundTheTorque(Sharing::All); }
+TEST(PartsChoice, ToleranceCornersBoundTheTorqueAtEitherRateWithPerPairSharing) { expectToleranceCornersBoundTheTorque(Sharing::PerPair); }
 
 
 // The design's compensation.tolerances takes the place of the catalogue's (here: none stated).

@@ -194,12 +194,23 @@ E<double> neutralOf(const E<Bound>& b) {
 
 }  // namespace
 
+namespace {
+// Each set's neutral values: from its own bounds where the element gives them set by set (spec.hpp: set_bounds).
+template <template <class> class E, class S>
+std::vector<E<double>> neutralSets(const S& spec, std::size_t n) {
+  if (spec.set_bounds.empty()) return std::vector<E<double>>(n, neutralOf<E>(spec.bounds));
+  std::vector<E<double>> v;
+  for (std::size_t k = 0; k < n; ++k) v.push_back(neutralOf<E>(spec.set_bounds.at(k)));
+  return v;
+}
+}  // namespace
+
 CompensationParams CompensationModel::neutral() const {
   CompensationParams p;
   const std::size_t n = static_cast<std::size_t>(sets_);
-  if (strategy_.torsion) p.torsion.assign(n, neutralOf<TorsionParamsT>(spec_.torsion->bounds));
-  if (strategy_.extension) p.extension.assign(n, neutralOf<ExtensionParamsT>(spec_.extension->bounds));
-  if (strategy_.counterweight) p.counterweight.assign(n, neutralOf<CounterweightParamsT>(spec_.counterweight->bounds));
+  if (strategy_.torsion) p.torsion = neutralSets<TorsionParamsT>(*spec_.torsion, n);
+  if (strategy_.extension) p.extension = neutralSets<ExtensionParamsT>(*spec_.extension, n);
+  if (strategy_.counterweight) p.counterweight = neutralSets<CounterweightParamsT>(*spec_.counterweight, n);
   if (hasCentral()) p.central = neutralOf<CentralParamsT>(central()->bounds);
   return p;
 }

@@ -19,6 +19,12 @@ ElementBlock makeBlock(ElementKind kind, int set, int offset, const E<Bound>& b)
   return blk;
 }
 
+// A crank element's bounds for one parameter set (spec.hpp: set_bounds).
+template <class S>
+const auto& boundsOfSet(const S& spec, int set) {
+  return spec.set_bounds.empty() ? spec.bounds : spec.set_bounds.at(static_cast<std::size_t>(set));
+}
+
 }  // namespace
 
 ParameterLayout::ParameterLayout(const CompensationModel& model) : model_(model) {
@@ -29,9 +35,9 @@ ParameterLayout::ParameterLayout(const CompensationModel& model) : model_(model)
     blocks_.push_back(b);
   };
   for (int set = 0; set < model.sets(); ++set) {
-    if (s.torsion) add(makeBlock<TorsionParamsT>(ElementKind::Torsion, set, 0, model.torsion()->bounds));
-    if (s.extension) add(makeBlock<ExtensionParamsT>(ElementKind::Extension, set, 0, model.extension()->bounds));
-    if (s.counterweight) add(makeBlock<CounterweightParamsT>(ElementKind::Counterweight, set, 0, model.counterweight()->bounds));
+    if (s.torsion) add(makeBlock<TorsionParamsT>(ElementKind::Torsion, set, 0, boundsOfSet(*model.torsion(), set)));
+    if (s.extension) add(makeBlock<ExtensionParamsT>(ElementKind::Extension, set, 0, boundsOfSet(*model.extension(), set)));
+    if (s.counterweight) add(makeBlock<CounterweightParamsT>(ElementKind::Counterweight, set, 0, boundsOfSet(*model.counterweight(), set)));
   }
   if (model.hasCentral()) {
     central_ = static_cast<int>(blocks_.size());

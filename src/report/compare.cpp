@@ -281,8 +281,7 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
     const Vec6& added = built ? run.buildable.result.added_inertia_kgm2 : run.result.added_inertia_kgm2;
     // The bought parts at their nominal figures and at each tolerance corner of their force laws
     // (the friction band needs no corner here: along the cycle its direction is known).
-    // Traced whether or not the static corners were evaluated (they are not when an element is
-    // not shared by all six motors).
+    // Traced whether or not the static corners were evaluated.
     std::vector<DutyCycleDemand> demands{demandOnCycle(cycle, m, &model, &bought, added, friction_N)};
     const std::vector<ToleranceScenario> corners = built ? forceLawCorners(run.buildable.parts) : std::vector<ToleranceScenario>{};
     for (const ToleranceScenario& sc : corners) {
@@ -453,6 +452,14 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
   return cmp;
 }
 
+namespace {
+// Which legs set k of n parameter sets serves (design-format: sharing), for a per-set list.
+std::string legsOfSet(int k, int n) {
+  if (n == 3) return fmt::format("legs {}-{}", 2 * k + 1, 2 * k + 2);
+  return fmt::format("leg {}", k + 1);
+}
+}  // namespace
+
 std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, const BuildableChoice& b) {
   if (!b.needed) return "";
   const std::string s = ideal.strategy.name();
@@ -463,9 +470,12 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
   for (const ChosenPart& p : b.parts) {
     const std::string who = p.made_to_order ? "made to order" : p.manufacturer + " " + p.part_number;
     if (p.element == ElementKind::Torsion) {
-      double t0 = 0;
-      if (!b.result.params.torsion.empty()) t0 = b.result.params.torsion[0].neutral_angle_rad;
-      parts += fmt::format("6 x torsion spring {} ({}), k = {:.4g} N m/rad, neutral at {:.4g} {}", p.id, who, p.rate, t0 / A, spec.units.angle_name);
+      const std::vector<TorsionParams>& t = b.result.params.torsion;
+      parts += fmt::format("6 x torsion spring {} ({}), k = {:.4g} N m/rad, neutral at ", p.id, who, p.rate);
+      if (t.size() == 1) parts += fmt::format("{:.4g} {}", t[0].neutral_angle_rad / A, spec.units.angle_name);
+      for (std::size_t k = 0; t.size() > 1 && k < t.size(); ++k)
+        parts += fmt::format("{}{:.4g} {} ({})", k ? ", " : "", t[k].neutral_angle_rad / A, spec.units.angle_name,
+                             legsOfSet(static_cast<int>(k), static_cast<int>(t.size())));
     } else if (p.element == ElementKind::Central) {
       parts += fmt::format("1 x gas spring {} ({}{}), F1 = {:.4g} N at {:.4g} {} extended, stroke {:.4g} {}, progression {:.3g} (k = {:.4g} N/m)", p.id,
                            who, p.filled_to_order ? ", filled to order" : "", p.force_F1_N, p.extended_length_m / L, Ln, p.stroke_m / L, Ln,
@@ -478,10 +488,12 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
     } else {
       parts += fmt::format("6 x extension spring {} ({}), k = {:.4g} N/m, initial tension {:.4g} N, free length {:.4g} {}", p.id, who, p.rate,
                            p.initial_tension_N, p.free_length_m / L, Ln);
-      if (!b.result.params.extension.empty()) {
-        const ExtensionParams& e = b.result.params.extension[0];
-        parts += fmt::format("; anchor (u, w) = ({:.4g}, {:.4g}) {}, on the crank at {:.4g} {}, {:.4g} {}", e.anchor_u_m / L, e.anchor_w_m / L, Ln,
-                             e.attach_radius_m / L, Ln, e.attach_angle_rad / A, spec.units.angle_name);
+      const std::vector<ExtensionParams>& x = b.result.params.extension;
+      for (std::size_t k = 0; k < x.size(); ++k) {
+        const ExtensionParams& e = x[k];
+        parts += fmt::format("; anchor (u, w) = ({:.4g}, {:.4g}) {}, on the crank at {:.4g} {}, {:.4g} {}", e.anchor_u_m / L,
+                             e.anchor_w_m / L, Ln, e.attach_radius_m / L, Ln, e.attach_angle_rad / A, spec.units.angle_name);
+        if (x.size() > 1) parts += " (" + legsOfSet(static_cast<int>(k), static_cast<int>(x.size())) + ")";
       }
     }
     parts += "; ";
@@ -519,7 +531,7 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
 std::string buildableCell(const StrategyRun& r, int digits, double scale) {
   const BuildableChoice& b = r.buildable;
   if (!b.needed) return "-";
-  if (!b.evaluated) return b.not_searched ? "n/s" : "none";
+  if (!b.evaluated) return "none";
   bool ideal_left = false;
   for (const std::string& l : b.left_ideal) ideal_left = ideal_left || l.rfind("central_spring", 0) == 0;
   // The figure the motors are sized on: over the tolerance corners whenever a part states one.
@@ -536,19 +548,11 @@ std::string recommendedBuildableText(const Comparison& c, double scale, const ch
 
 std::string unbuildableNote(const Comparison& c) {
   if (!c.catalogue_parts) return "";
-  std::string none, unsought;
+  std::string none;
   for (const StrategyRun& r : c.runs)
-    if (r.result.summary.IsSolutionUsable() && r.buildable.needed && !r.buildable.evaluated) {
-      std::string& list = r.buildable.not_searched ? unsought : none;
-      list += (list.empty() ? "" : ", ") + r.result.strategy.name();
-    }
-  std::string s;
-  if (!none.empty()) s = "Not recommended, since no catalogue part fits them (see \"Parts per strategy\"): " + none + ".";
-  if (!unsought.empty())
-    s += std::string(s.empty() ? "" : " ") +
-         "Not recommended, since their crank springs differ between motors (sharing per_leg or per_pair) and the catalogue is searched only "
-         "for one set shared by all (sharing \"all\"), so no part was sought: " + unsought + ".";
-  return s;
+    if (r.result.summary.IsSolutionUsable() && r.buildable.needed && !r.buildable.evaluated)
+      none += (none.empty() ? "" : ", ") + r.result.strategy.name();
+  return none.empty() ? "" : "Not recommended, since no catalogue part fits them (see \"Parts per strategy\"): " + none + ".";
 }
 
 std::string recommendationPartsNote(const Comparison& c, double scale, const char* unit) {

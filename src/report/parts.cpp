@@ -47,9 +47,6 @@ PartCatalogues partCataloguesFor(const DesignSpec& spec) {
 
 std::string applyCatalogueRateFloor(DesignSpec& spec, const PartCatalogues& catalogues) {
   if (!spec.compensation || !spec.compensation->extension || catalogues.extension.empty()) return "";
-  // Crank springs that differ between motors are not looked for in the catalogue (per_leg,
-  // per_pair; section 4.4): nothing is bought from it, so it bounds nothing.
-  if (spec.compensation->sharing != Sharing::All) return "";
   const ExtensionPart* softest = &catalogues.extension.front();
   for (const ExtensionPart& p : catalogues.extension)
     if (p.rate_N_per_m < softest->rate_N_per_m || (p.rate_N_per_m == softest->rate_N_per_m && p.id < softest->id)) softest = &p;
@@ -163,13 +160,24 @@ void fixAt(E<Bound>& bounds, const E<double>& value) {
   });
 }
 
-// The design with every parameter of the strategy fixed at `p` (one set: sharing "all").
+// A crank element fixed at its sets' values: the shared bounds at set 0's (what the convex-form
+// test reads), and with more than one set each set at its own (spec.hpp: set_bounds).
+template <class S, class P>
+void fixSetsAt(S& spec, const std::vector<P>& values) {
+  fixAt(spec.bounds, values.at(0));
+  spec.set_bounds.clear();
+  if (values.size() < 2) return;
+  spec.set_bounds.assign(values.size(), spec.bounds);
+  for (std::size_t k = 0; k < values.size(); ++k) fixAt(spec.set_bounds[k], values[k]);
+}
+
+// The design with every parameter of the strategy fixed at `p`, set by set.
 DesignSpec fixedAt(const DesignSpec& spec, const Strategy& s, const CompensationParams& p) {
   DesignSpec d = spec;
   CompensationSpec& c = *d.compensation;
-  if (s.torsion) fixAt(c.torsion->bounds, p.torsion[0]);
-  if (s.extension) fixAt(c.extension->bounds, p.extension[0]);
-  if (s.counterweight) fixAt(c.counterweight->bounds, p.counterweight[0]);
+  if (s.torsion) fixSetsAt(*c.torsion, p.torsion);
+  if (s.extension) fixSetsAt(*c.extension, p.extension);
+  if (s.counterweight) fixSetsAt(*c.counterweight, p.counterweight);
   if (s.central && p.central) fixAt(c.central->bounds, *p.central);
   if (s.pulley && p.central) fixAt(c.pulley->bounds, *p.central);
   return d;
@@ -179,8 +187,14 @@ DesignSpec fixedAt(const DesignSpec& spec, const Strategy& s, const Compensation
 void scalePart(DesignSpec& d, const ChosenPart& part, double f) {
   CompensationSpec& c = *d.compensation;
   auto scale = [f](Bound& b) { b = Bound{b.lo * f, b.hi * f}; };
-  if (part.element == ElementKind::Torsion) scale(c.torsion->bounds.stiffness_Nm_per_rad);
-  if (part.element == ElementKind::Extension) scale(c.extension->bounds.stiffness_N_per_m);
+  if (part.element == ElementKind::Torsion) {
+    scale(c.torsion->bounds.stiffness_Nm_per_rad);
+    for (auto& b : c.torsion->set_bounds) scale(b.stiffness_Nm_per_rad);
+  }
+  if (part.element == ElementKind::Extension) {
+    scale(c.extension->bounds.stiffness_N_per_m);
+    for (auto& b : c.extension->set_bounds) scale(b.stiffness_N_per_m);
+  }
   if (part.element == ElementKind::Central) {
     scale(c.central->bounds.preload_N);
     scale(c.central->bounds.stiffness_N_per_m);
@@ -434,30 +448,53 @@ CentralParams centralAtHomeReference(const CentralParams& p, const CentralSpring
   return q;
 }
 
+std::vector<const TorsionPart*> nearestTorsionParts(const std::vector<TorsionPart>& parts, const std::vector<double>& k_ideal, int count) {
+  // One part serves every set: by its largest distance from a set's ideal rate (sets whose ideal
+  // has no rate ask nothing of it).
+  std::vector<double> k;
+  for (double r : k_ideal)
+    if (r > 0) k.push_back(r);
+  if (k.empty()) return {};
+  return nearestBy(parts, count, [&](const TorsionPart& p) {
+    double d = 0;
+    for (double r : k) d = std::max(d, std::abs(std::log(p.rate_Nm_per_rad / r)));
+    return d;
+  });
+}
+
 std::vector<const TorsionPart*> nearestTorsionParts(const std::vector<TorsionPart>& parts, double k_ideal, int count) {
-  if (!(k_ideal > 0)) return {};
-  return nearestBy(parts, count, [&](const TorsionPart& p) { return std::abs(std::log(p.rate_Nm_per_rad / k_ideal)); });
+  return nearestTorsionParts(parts, std::vector<double>{k_ideal}, count);
+}
+
+std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<ExtensionPart>& parts, const ExtensionSpringSpec& design,
+                                                        const std::vector<ExtensionTravel>& sets, int count) {
+  // Per set, the ideal's force at the ends of its travel; a part placed (by its anchor) so that
+  // its extension at the shortest length is x0 gives IT + k x0 and IT + k (x0 + travel). The x0 in
+  // [0, max_extension - travel] that matches best: e1 = a + k x0, e2 = b + k x0 have the same
+  // slope, so max(|e1|, |e2|) is least at k x0 = -(a + b) / 2, clamped. Each set places its own
+  // part; one part serves every set, so its distance is the largest over them.
+  const Bound& l0 = design.bounds.free_length_m;
+  return nearestBy(parts, count, [&](const ExtensionPart& p) {
+    if (p.free_length_m < l0.lo || p.free_length_m > l0.hi) return std::numeric_limits<double>::infinity();
+    double worst = 0;
+    for (const ExtensionTravel& t : sets) {
+      const double travel = std::max(0.0, t.x_max_m - t.x_min_m);
+      const double f_lo = t.ideal.initial_tension_N + t.ideal.stiffness_N_per_m * t.x_min_m;
+      const double f_hi = t.ideal.initial_tension_N + t.ideal.stiffness_N_per_m * t.x_max_m;
+      const double scale = std::max({std::abs(f_lo), std::abs(f_hi), 1e-12});
+      const double a = p.initial_tension_N - f_lo, b = p.initial_tension_N + p.rate_N_per_m * travel - f_hi;
+      // A part shorter in travel than the ideal (its mounting may still shorten the travel; the
+      // re-solve decides) is placed at x0 = 0.
+      const double x0 = std::clamp(-(a + b) / (2 * p.rate_N_per_m), 0.0, std::max(0.0, p.max_extension_m - travel));
+      worst = std::max(worst, std::max(std::abs(a + p.rate_N_per_m * x0), std::abs(b + p.rate_N_per_m * x0)) / scale);
+    }
+    return worst;
+  });
 }
 
 std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<ExtensionPart>& parts, const ExtensionSpringSpec& design,
                                                         const ExtensionParams& ideal, double x_min, double x_max, int count) {
-  // The ideal's force at the ends of its travel; a part placed (by its anchor) so that its
-  // extension at the shortest length is x0 gives IT + k x0 and IT + k (x0 + travel). The x0 in
-  // [0, max_extension - travel] that matches best: e1 = a + k x0, e2 = b + k x0 have the same
-  // slope, so max(|e1|, |e2|) is least at k x0 = -(a + b) / 2, clamped.
-  const double travel = std::max(0.0, x_max - x_min);
-  const double f_lo = ideal.initial_tension_N + ideal.stiffness_N_per_m * x_min;
-  const double f_hi = ideal.initial_tension_N + ideal.stiffness_N_per_m * x_max;
-  const double scale = std::max({std::abs(f_lo), std::abs(f_hi), 1e-12});
-  const Bound& l0 = design.bounds.free_length_m;
-  return nearestBy(parts, count, [&](const ExtensionPart& p) {
-    if (p.free_length_m < l0.lo || p.free_length_m > l0.hi) return std::numeric_limits<double>::infinity();
-    const double a = p.initial_tension_N - f_lo, b = p.initial_tension_N + p.rate_N_per_m * travel - f_hi;
-    // A part shorter in travel than the ideal (its mounting may still shorten the travel; the
-    // re-solve decides) is placed at x0 = 0.
-    const double x0 = std::clamp(-(a + b) / (2 * p.rate_N_per_m), 0.0, std::max(0.0, p.max_extension_m - travel));
-    return std::max(std::abs(a + p.rate_N_per_m * x0), std::abs(b + p.rate_N_per_m * x0)) / scale;
-  });
+  return nearestExtensionParts(parts, design, std::vector<ExtensionTravel>{{ideal, x_min, x_max}}, count);
 }
 
 DesignSpec withTorsionPart(const DesignSpec& spec, const TorsionPart& part) {
@@ -543,36 +580,40 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
     c.left_ideal.push_back("central_spring: kept ideal; no catalogue choice for a central extension spring (docs/report.md section 4.4)");
   if (!torsion && !extension && !gas) return c;
   c.needed = true;
+  // With per_pair or per_leg sharing each set has its own ideal; one part number serves them all
+  // (six of one spring), each set's mounting re-optimised around it.
   const CompensationModel model(ctx.platform(), ctx.spec(), s);
-  if ((torsion || extension) && model.sets() != 1) {
-    c.note = "the crank springs are not shared by all six motors (sharing per_leg or per_pair): the catalogue is searched only for one set "
-             "shared by all (sharing \"all\"), so no part was sought";
-    c.not_searched = true;
-    return c;
-  }
 
   // Candidates per element, then the combinations of them.
   std::vector<const TorsionPart*> tp;
   std::vector<const ExtensionPart*> ep;
   std::vector<GasCandidate> gp;
   if (torsion) {
-    tp = nearestTorsionParts(cats.torsion, ideal.params.torsion[0].stiffness_Nm_per_rad, options.nearest);
+    std::vector<double> rates;
+    for (const TorsionParams& t : ideal.params.torsion) rates.push_back(t.stiffness_Nm_per_rad);
+    tp = nearestTorsionParts(cats.torsion, rates, options.nearest);
     if (tp.empty()) {
       c.note = "no torsion spring in the catalogue";
       return c;
     }
   }
   if (extension) {
-    // The ideal spring's travel: its extension over each leg's crank-angle range in the workspace.
-    const ExtensionParams& e = ideal.params.extension[0];
-    double x_min = std::numeric_limits<double>::infinity(), x_max = -x_min;
-    for (const auto& [lo, hi] : ctx.thetaRange())
+    // Each set's ideal spring travel: its extension over the crank-angle range in the workspace of
+    // each leg of the set.
+    std::vector<ExtensionTravel> travel;
+    for (const ExtensionParams& e : ideal.params.extension)
+      travel.push_back({e, std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()});
+    for (int leg = 0; leg < kLegs; ++leg) {
+      ExtensionTravel& t = travel.at(static_cast<std::size_t>(model.setOfLeg(leg)));
+      const auto [lo, hi] = ctx.thetaRange()[static_cast<std::size_t>(leg)];
       for (int k = 0; k <= 256; ++k) {
-        const double x = extensionLength(e, lo + (hi - lo) * k / 256.0) - e.free_length_m;
-        x_min = std::min(x_min, x);
-        x_max = std::max(x_max, x);
+        const double x = extensionLength(t.ideal, lo + (hi - lo) * k / 256.0) - t.ideal.free_length_m;
+        t.x_min_m = std::min(t.x_min_m, x);
+        t.x_max_m = std::max(t.x_max_m, x);
       }
-    ep = nearestExtensionParts(cats.extension, *model.extension(), e, std::max(0.0, x_min), x_max, options.nearest);
+    }
+    for (ExtensionTravel& t : travel) t.x_min_m = std::max(0.0, t.x_min_m);
+    ep = nearestExtensionParts(cats.extension, *model.extension(), travel, options.nearest);
     if (ep.empty()) {
       c.note = "no extension spring in the catalogue has its free length within the design's bounds";
       return c;
@@ -782,10 +823,6 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
   }
   const std::vector<Axis> axes = toleranceAxes(c);
   if (axes.empty()) return c;
-  if (CompensationModel(ctx.platform(), *winner_spec, s).sets() != 1) {
-    c.tolerance_note += std::string(c.tolerance_note.empty() ? "" : "; ") + "tolerance corners not evaluated: the design's elements are not shared by all six motors";
-    return c;
-  }
   evaluateToleranceCorners(ctx, s, *winner_spec, winner_pinned, axes, threads, c);
   c.nominal_worst_case_Nm = c.nominal_optimum_worst_case_Nm = winner_pinned.peak_worst_case_Nm;
   optimiseOverCorners(ctx, s, *winner_spec, winner_pinned, axes, threads, c);

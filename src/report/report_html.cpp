@@ -436,7 +436,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     h += "</tr>\n";
   }
   h += "</table>\n<p class=\"note\">";
-  h += c.catalogue_parts ? "<b>buildable</b>: the worst case with catalogue springs and their mounting re-optimised (over the parts' tolerance corners where a part states one); - nothing to buy; none: no catalogue part fits; n/s: not searched, the crank springs differ between motors (sharing per_leg or per_pair); "
+  h += c.catalogue_parts ? "<b>buildable</b>: the worst case with catalogue springs and their mounting re-optimised (over the parts' tolerance corners where a part states one); - nothing to buy; none: no catalogue part fits; "
                            "^ a central extension spring stays ideal. The parts:</p><ul>"
                          : "<b>buildable</b>: off (--parts ideal): every figure is for ideal parts.</p><ul>";
   if (!c.rate_floor.empty()) h += "<li>" + esc("Parts: " + c.rate_floor + ".") + "</li>";

@@ -358,7 +358,7 @@ std::string compareMarkdown(const ReportInputs& in) {
                      r.result.reductionPercent(), r.rms_Nm, r.result.added_mass_kg, r.result.added_inertia_kgm2.maxCoeff());
   }
   s += c.catalogue_parts ? "\n*buildable*: the worst case with catalogue springs and their mounting re-optimised (over the parts' tolerance corners where a part states one; section \"Parts per strategy\"); - nothing to buy; "
-                           "none: no catalogue part fits (not recommended); n/s: not searched, the crank springs differ between motors (sharing per_leg or per_pair; not recommended); "
+                           "none: no catalogue part fits (not recommended); "
                            "^ a central extension spring stays ideal.\n"
                          : "\n*buildable*: off (`--parts ideal`): every figure is for ideal parts.\n";
   if (!c.rate_floor.empty()) s += "\nParts: " + c.rate_floor + ".\n";
@@ -467,7 +467,7 @@ std::string compareText(const ReportInputs& in, const char* command) {
                      r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 5) : std::string("off"),
                      r.result.reductionPercent(), r.rms_Nm, r.result.added_mass_kg, motorLabel(c, r));
   }
-  s += c.catalogue_parts ? "buildable: the worst case with catalogue springs, mounting re-optimised (over their tolerance corners where a part states one; parts below); - nothing to buy; none: no catalogue part fits; n/s: not searched (sharing per_leg or per_pair); "
+  s += c.catalogue_parts ? "buildable: the worst case with catalogue springs, mounting re-optimised (over their tolerance corners where a part states one; parts below); - nothing to buy; none: no catalogue part fits; "
                            "^ a central extension spring stays ideal; * the best strategy\n"
                          : "buildable: off (--parts ideal): every figure is for ideal parts; * the best strategy\n";
   if (!c.rate_floor.empty()) s += "parts: " + c.rate_floor + "\n";

@@ -224,19 +224,25 @@ E<T> castParams(const E<double>& e) {
   return fromArray<E, T>(b);
 }
 
+// A crank element's set_bounds, when not empty, replace its bounds set by set (one entry per
+// parameter set). Not a file key: the parts chooser pins each set of a per_leg or per_pair design
+// at its own values with it (a buildable design's tolerance corners, report/parts.cpp).
 struct TorsionSpringSpec {
   TorsionParamsT<Bound> bounds;
+  std::vector<TorsionParamsT<Bound>> set_bounds;
   std::optional<double> max_deflection_rad;  // |theta - theta0| everywhere in the workspace
   std::optional<double> max_torque_Nm;       // |k (theta - theta0)|
 };
 
 struct ExtensionSpringSpec {
   ExtensionParamsT<Bound> bounds;
+  std::vector<ExtensionParamsT<Bound>> set_bounds;
   double max_extension_m = 0;  // extension beyond the free length the spring tolerates
 };
 
 struct CounterweightSpec {
   CounterweightParamsT<Bound> bounds;
+  std::vector<CounterweightParamsT<Bound>> set_bounds;
 };
 
 // HangingMass is the pulley element (strategy "pulley"): a cable from the attachment runs over a

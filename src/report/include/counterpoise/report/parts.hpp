@@ -79,7 +79,6 @@ std::vector<ToleranceScenario> forceLawCorners(const std::vector<ChosenPart>& pa
 struct BuildableChoice {
   bool needed = false;     // the ideal optimum has a spring that does something (a part to buy)
   bool evaluated = false;  // a design with catalogue parts was optimised and is usable
-  bool not_searched = false;  // the catalogue was not searched: crank springs differ between motors (per_leg, per_pair)
   std::string note;        // why there is no buildable design, or what it leaves ideal
   std::vector<ChosenPart> parts;
   std::vector<std::string> left_ideal;  // elements kept at their ideal values, each with why
@@ -106,9 +105,19 @@ struct BuildableChoice {
 // torsion springs by |log(rate / ideal rate)|; extension springs whose free length is inside
 // the design's bounds, by the largest difference of their force from the ideal's at the ends of
 // the ideal's travel (each part placed along its own extension range where it matches best).
+// With several parameter sets (per_pair, per_leg) one part serves them all: the distance is the
+// largest over the sets' ideals.
 std::vector<const TorsionPart*> nearestTorsionParts(const std::vector<TorsionPart>& parts, double ideal_rate_Nm_per_rad, int count);
+std::vector<const TorsionPart*> nearestTorsionParts(const std::vector<TorsionPart>& parts, const std::vector<double>& set_rates_Nm_per_rad,
+                                                    int count);
 std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<ExtensionPart>& parts, const ExtensionSpringSpec& design,
                                                         const ExtensionParams& ideal, double travel_min_m, double travel_max_m, int count);
+struct ExtensionTravel {
+  ExtensionParams ideal;  // one set's ideal spring
+  double x_min_m = 0, x_max_m = 0;  // its extension range over its legs' crank angles in the workspace
+};
+std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<ExtensionPart>& parts, const ExtensionSpringSpec& design,
+                                                        const std::vector<ExtensionTravel>& sets, int count);
 
 // Central gas springs with a stated progression, each at one F1 (a filled-to-order part at the step
 // that matches best), by the largest difference of their push from the ideal's at the ends of the
