@@ -68,8 +68,6 @@ EXPECTED_DIFFERENCES = {
         "output-only: the tool checks only that it is an object; the schema expects exactly the keys optimise writes",
     ("state.schema.json", "/pose"):
         "output-only: the tool ignores the value; the schema expects exactly the keys torque --json writes",
-    ("motors.schema.json", "/motors/0"):
-        "the parser still accepts \"notes\" on a motor, which counterpoise-motors/2 dropped (docs/motor-catalogue.md section 8)",
 }
 
 failures = []

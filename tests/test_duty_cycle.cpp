@@ -137,14 +137,22 @@ TEST(DutyCycle, TheStaticPeakOnTheCycleIsTheStaticsAtItsPosesAndTheWordsSayWhatS
   EXPECT_NEAR(moving.raise_over_cycle_static_percent, adds, 1e-10);
   EXPECT_GT(adds, 1.0);  // the seed's default cycle accelerates its cranks hard
   const std::string words = motionRaiseWords(moving);
+  // "big" gives no inertia: the words say its rotor is left out.
+  const std::string rotor = "; big's catalogue entry gives no rotor inertia, so the torque to accelerate its own rotor is left out (it can read "
+                            "low; docs/motor-catalogue.md section 5)";
   EXPECT_EQ(words, fmt::format("the motion raises the torque 100.0 % over the worst holding torque; the cycle's peak is {:.1f} % above "
-                               "the largest static torque at the cycle's own poses", adds));
+                               "the largest static torque at the cycle's own poses", adds) + rotor);
   // A holding torque above the cycle's peak sets the need; the motion's share is still stated.
   const DutyCycleChoice held = chooseMotorOnCycle(ms, cat, s.trace, s.demand, 2 * s.demand.peak_Nm);
   EXPECT_EQ(held.raise_over_holding_percent, 0.0);
   EXPECT_NEAR(held.raise_over_cycle_static_percent, adds, 1e-10);
   EXPECT_EQ(motionRaiseWords(held), fmt::format("the cycle's peak stays within the worst holding torque, which sets the requirement; it is {:.1f} % "
-                                                "above the largest static torque at the cycle's own poses", adds));
+                                                "above the largest static torque at the cycle's own poses", adds) + rotor);
+  // A motor that gives its inertia: no such words.
+  const std::vector<MotorEntry> with{flatMotor("big", 100, 100, 1e3, 1e-6)};
+  const DutyCycleChoice known = chooseMotorOnCycle(ms, with, s.trace, s.demand, 2 * s.demand.peak_Nm);
+  EXPECT_TRUE(known.rotor_inertia_published);
+  EXPECT_EQ(motionRaiseWords(known).find("rotor"), std::string::npos);
 }
 
 TEST(DutyCycle, TheSeatMoversReportRecommendsAMotorThatPassesOnItsDutyCycle) {

@@ -205,6 +205,44 @@ TEST(ReportCli, CatalogueWhereNothingFitsIsReported) {
   EXPECT_NE(bad.err.find("at /motors"), std::string::npos) << bad.err;
 }
 
+// A motor whose catalogue entry gives no rotor inertia is sized without its rotor's acceleration
+// torque, and the sizing says so next to it; one that gives it (a direct drive, ratio 1) has it in:
+// reflected J times the design's gear ratio squared, and a higher need at the motor.
+TEST(ReportCli, AMotorWithNoPublishedRotorInertiaIsSaidToLeaveItOut) {
+  auto catalogue = [](const std::string& name, const std::string& inertia) {
+    return writeTemp(name, R"({"format": "counterpoise-motors/2", "motors": [
+    {"id": "big", "name": "Big test motor", "kind": "geared_servo", "mass_kg": 0.5, "default_voltage_V": 24, )" + inertia + R"(
+     "ratings": [{"voltage_V": 24, "stall_torque_Nm": 10, "rated_torque_Nm": 5, "no_load_speed_rpm": 1000,
+                  "peak_envelope": [{"speed_rpm": 0, "torque_Nm": 10}, {"speed_rpm": 1000, "torque_Nm": 0}],
+                  "continuous_envelope": [{"speed_rpm": 0, "torque_Nm": 5}, {"speed_rpm": 1000, "torque_Nm": 0}],
+                  "sources": {"all": "test"}}],
+     "sources": {"all": "test"}}]})");
+  };
+  const std::string none = catalogue("cat-no-rotor.json", R"("rotor_inertia_kgm2": null, "gear_ratio": null, "output_inertia_kgm2": null,)");
+  const std::string with = catalogue("cat-rotor.json", R"("rotor_inertia_kgm2": 0.0001, "gear_ratio": 1, "output_inertia_kgm2": null,)");
+  const DesignSpec seed = loadDesignFile(repoPath("designs/seed-6rss.json"));
+  double need[2] = {0, 0};
+  for (int k = 0; k < 2; ++k) {
+    const std::string& cat = k == 0 ? none : with;
+    const CliRun j = run({"compare", repoPath("designs/seed-6rss.json"), "--samples", "300", "--parts", "ideal", "--catalogue", cat, "--json", "--quiet"});
+    ASSERT_EQ(j.code, 0) << j.err;
+    const json out = json::parse(j.out);
+    const json& dc = out["strategies"][0]["sizing"]["duty_cycle"];
+    ASSERT_TRUE(dc["evaluated"].get<bool>());
+    EXPECT_EQ(dc["rotor_inertia_published"].get<bool>(), k == 1);
+    const double ratio = seed.motors->gear_ratio;
+    EXPECT_NEAR(dc["reflected_rotor_inertia_kgm2"].get<double>(), k == 0 ? 0.0 : 1e-4 * ratio * ratio, 1e-15);
+    need[k] = dc["cycle_peak_torque_Nm"].get<double>();  // at the crank, with the rotor's J alpha
+    const CliRun t = run({"compare", repoPath("designs/seed-6rss.json"), "--samples", "300", "--parts", "ideal", "--catalogue", cat, "--quiet"});
+    ASSERT_EQ(t.code, 0) << t.err;
+    EXPECT_EQ(t.out.find("Big test motor's catalogue entry gives no rotor inertia, so the torque to accelerate its own rotor is left out") !=
+                  std::string::npos,
+              k == 0)
+        << t.out;
+  }
+  EXPECT_GT(need[1], need[0]);
+}
+
 // The recommendation prefers the simpler strategy within 3 % of the lowest worst case (issue 15),
 // and with catalogue parts only strategies that can be built, by their buildable worst case (at
 // the parts' tolerance corners when higher; issue 12): on every committed example, recomputed

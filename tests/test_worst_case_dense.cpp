@@ -66,6 +66,7 @@ void expectDutyCycleOverTheCorners(const json& s, const std::string& written_fil
   const json& dc = s["sizing"]["duty_cycle"];
   if (!dc["evaluated"].get<bool>() || dc["tolerance_corners_traced"].get<int>() == 0) return;
   ASSERT_EQ(dc["reflected_rotor_inertia_kgm2"].get<double>(), 0.0) << s["strategy"] << ": a rotor's J alpha is not in `dynamics`";
+  EXPECT_FALSE(dc["rotor_inertia_published"].get<bool>()) << s["strategy"];
   std::vector<std::pair<std::string, double>> axes;  // element, tolerance (percent)
   for (const json& part : s["buildable"]["parts"])
     if (part["rate_tolerance_percent"].is_number() && part["rate_tolerance_percent"].get<double>() > 0)

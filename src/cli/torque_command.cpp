@@ -56,6 +56,7 @@ Json stateJson(const StateSpec& s, const Vec6& tau, TorqueModel model, const Vec
   }
   j["legs"] = legs;
   j["model"] = toString(model);
+  if (model != TorqueModel::Exact) j["model_note"] = "not the mechanism's torque: the seed report's minimum-norm force distribution (README, \"Torque models\")";
   j["peak_torque_Nm"] = comp ? (tau + *comp).cwiseAbs().maxCoeff() : tau.cwiseAbs().maxCoeff();
   j["reachable"] = true;
   return j;
@@ -89,6 +90,14 @@ int runTorque(const TorqueOptions& o, std::ostream& out, std::ostream& err) {
     err << "error: --model: expected exact, fda or seed-fda, got \"" << o.model << "\"\n";
     return kExitUsage;
   }
+  // The seed's force distributions are not the mechanism's torques (README, "Torque models"):
+  // said next to them, since they can read low.
+  const std::string caution =
+      model == TorqueModel::Exact ? std::string()
+                                  : "model " + std::string(toString(model)) +
+                                        " is the seed report's minimum-norm force distribution, not the mechanism's torque: it can read "
+                                        "well below or above it on a leg (README, \"Torque models\"); size motors on model exact";
+  if (!caution.empty()) err << "note: " << caution << "\n";
   if (o.design_path.empty() == o.points_path.empty()) {
     err << "error: give either a design file or --points STATE.json\n";
     return kExitUsage;

@@ -232,7 +232,9 @@ int runWorkspace(const WorkspaceOptions& o, std::ostream& out, std::ostream& err
     out << fmt::format("alpha shape volume: {:.6g} m^3 ({:.1f} % of the hull)\n", alpha.volume_m3,
                        hull.volume_m3 > 0 ? 100 * alpha.volume_m3 / hull.volume_m3 : 0.0);
     out << fmt::format("constant-orientation hull volume (home orientation): {:.6g} m^3\n", chull.volume_m3);
-    out << fmt::format("peak gravity torque: {:.6g} N m\n", peak);
+    // A sample maximum only: the worst case lies on the workspace limits, which samples rarely hit.
+    out << fmt::format("peak gravity torque over the samples: {:.6g} N m (sampled, so it can read low; optimise --strategy none searches the "
+                       "true worst case)\n", peak);
     if (ws.task) {
       out << fmt::format("task workspace: {} ({} poses checked)\n", task.inside ? "inside" : "NOT inside", task.poses_checked);
       for (const auto& t : task.failures) out << "  " << t.label << ": " << t.message << "\n";

@@ -1015,7 +1015,7 @@ std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::
   for (std::size_t i = 0; i < n; ++i) {
     const Cursor c = ms.at(i);
     c.allowOnlyKeys({"id", "name", "kind", "mass_kg", "default_voltage_V", "rotor_inertia_kgm2", "gear_ratio", "gear_efficiency",
-                     "max_output_torque_Nm", "output_inertia_kgm2", "ratings", "sources", "notes"});
+                     "max_output_torque_Nm", "output_inertia_kgm2", "ratings", "sources"});
     MotorEntry e;
     e.id = c.at("id").string();
     if (!ids.insert(e.id).second) c.at("id").fail("expected a unique motor id; \"" + e.id + "\" repeats");
@@ -1029,6 +1029,12 @@ std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::
     if (e.gear_efficiency && *e.gear_efficiency > 1) c.at("gear_efficiency").fail("expected an efficiency in (0, 1]");
     e.max_output_torque_Nm = optionalPositive(c, "max_output_torque_Nm");
     e.output_inertia_kgm2 = optionalPositive(c, "output_inertia_kgm2");
+    // The inertia the sizing adds (docs/motor-catalogue.md section 5): one of the two, and a rotor's
+    // needs the ratio that reflects it (else it would be left out without a word).
+    if (e.rotor_inertia_kgm2 && e.output_inertia_kgm2)
+      c.at("output_inertia_kgm2").fail("expected null when rotor_inertia_kgm2 is given (the output inertia already includes the rotor): not both");
+    if (e.rotor_inertia_kgm2 && !e.gear_ratio)
+      (c.has("gear_ratio") ? c.at("gear_ratio") : c).fail("expected a gear_ratio (1 for a direct drive) to reflect rotor_inertia_kgm2 to the output shaft, or output_inertia_kgm2 in its place");
     const Cursor rs = c.at("ratings");
     const std::size_t nr = rs.arraySize(1, 32);
     for (std::size_t k = 0; k < nr; ++k) {
@@ -1046,6 +1052,21 @@ std::vector<MotorEntry> parseMotorCatalogue(const std::string& text, const std::
       mr.no_load_speed_rpm = r.at("no_load_speed_rpm").positive();
       mr.peak_envelope = readEnvelope(r.at("peak_envelope"));
       mr.continuous_envelope = readEnvelope(r.at("continuous_envelope"));
+      // The envelopes' ends are the rating's own figures (docs/motor-catalogue.md section 3): a
+      // slip in one of them would size a motor on a torque it does not have.
+      const auto same = [](double a, double b) { return std::abs(a - b) <= 1e-9 * std::max(std::abs(a), std::abs(b)); };
+      if (!same(mr.peak_envelope.front().torque_Nm, mr.stall_torque_Nm))
+        r.at("peak_envelope").at(0).at("torque_Nm").fail("expected the stall torque, " + detail::formatNumber(mr.stall_torque_Nm) +
+                                                          " N m (stall_torque_Nm), at speed 0 of the peak envelope");
+      if (!same(mr.continuous_envelope.front().torque_Nm, mr.rated_torque_Nm))
+        r.at("continuous_envelope").at(0).at("torque_Nm").fail("expected the rated torque, " + detail::formatNumber(mr.rated_torque_Nm) +
+                                                                " N m (rated_torque_Nm), at speed 0 of the continuous envelope");
+      for (const char* key : {"peak_envelope", "continuous_envelope"}) {
+        const std::vector<EnvelopePoint>& env = std::string(key) == "peak_envelope" ? mr.peak_envelope : mr.continuous_envelope;
+        if (!same(env.back().speed_rad_s, mr.no_load_speed_rpm * 2 * M_PI / 60.0))
+          r.at(key).at(env.size() - 1).at("speed_rpm").fail("expected the no-load speed, " + detail::formatNumber(mr.no_load_speed_rpm) +
+                                                            " rpm (no_load_speed_rpm), as the envelope's last speed");
+      }
       for (std::size_t q = 0; q < mr.continuous_envelope.size(); ++q)
         if (mr.continuous_envelope[q].torque_Nm > envelopeTorqueAt(mr.peak_envelope, mr.continuous_envelope[q].speed_rad_s) * (1 + 1e-9) + 1e-12)
           r.at("continuous_envelope").at(q).fail("expected the continuous envelope at or below the peak envelope");

@@ -18,7 +18,7 @@ StateSpec parseStateText(const std::string& text, const std::string& file_label)
   // its output can be fed back as input.
   root.allowOnlyKeys({"$schema", "format", "units", "gravity", "masses", "crank_com_fraction", "rod_com_fraction",
                       "platform_com", "legs", "description", "sources",
-                      "model", "peak_torque_Nm", "reachable", "design", "payload", "pose", "jacobian_condition",
+                      "model", "model_note", "peak_torque_Nm", "reachable", "design", "payload", "pose", "jacobian_condition",
                       "compensation"});
   StateSpec s;
   s.source_file = file_label;

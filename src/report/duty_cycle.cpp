@@ -143,13 +143,21 @@ DutyCycleDemand demandOnCycle(const DutyCycleTrace& tr, const Platform& platform
   return dd;
 }
 
+std::string rotorInertiaWords(const DutyCycleChoice& c) {
+  if (!c.evaluated || c.rotor_inertia_published) return "";
+  return c.name + "'s catalogue entry gives no rotor inertia, so the torque to accelerate its own rotor is left out (it can read low; "
+                  "docs/motor-catalogue.md section 5)";
+}
+
 std::string motionRaiseWords(const DutyCycleChoice& c) {
   const double y = c.raise_over_cycle_static_percent;
   const std::string on_cycle = fmt::format("{:.1f} % {} the largest static torque at the cycle's own poses", std::abs(y), y >= 0 ? "above" : "below");
+  const std::string rotor = rotorInertiaWords(c);
+  const std::string tail = rotor.empty() ? "" : "; " + rotor;
   // Shown to one decimal: below 0.05 % the cycle's peak does not raise the requirement.
   if (c.raise_over_holding_percent >= 0.05)
-    return fmt::format("the motion raises the torque {:.1f} % over the worst holding torque; the cycle's peak is {}", c.raise_over_holding_percent, on_cycle);
-  return "the cycle's peak stays within the worst holding torque, which sets the requirement; it is " + on_cycle;
+    return fmt::format("the motion raises the torque {:.1f} % over the worst holding torque; the cycle's peak is {}{}", c.raise_over_holding_percent, on_cycle, tail);
+  return "the cycle's peak stays within the worst holding torque, which sets the requirement; it is " + on_cycle + tail;
 }
 
 DutyCycleDemand envelopeOfDemands(const std::vector<DutyCycleDemand>& demands) {
@@ -283,6 +291,7 @@ DutyCycleChoice chooseMotorOnCycle(const MotorsSpec& ms, const std::vector<Motor
   c.peak_speed_rad_s = best_ev.peak_speed;
   c.rms_speed_rad_s = best_ev.rms_speed;
   c.reflected_inertia_kgm2 = best_ev.J;
+  c.rotor_inertia_published = best->reflectedInertiaKgm2().has_value();
   c.cycle_peak_Nm = best_ev.cycle_peak;
   c.raise_over_holding_percent = holding > 0 ? 100 * (std::max(best_ev.cycle_peak, holding) / holding - 1) : 0;
   c.cycle_static_peak_Nm = dd.static_peak_Nm;

@@ -486,7 +486,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     if (c.cycle_ok) {
       const bool pulley = in.spec->compensation && in.spec->compensation->pulley;
       h += fmt::format("<h3>On the {} (the recommendation)</h3><p class=\"note\">{} ({:.4g} s at {:.4g} Hz). "
-                       "Torque: gravity, compensation, and the inertia of platform, payload, rods, cranks, counterweights{} and each candidate's rotor. A motor fits when every point of the cycle and the worst holding torque, "
+                       "Torque: gravity, compensation, and the inertia of platform, payload, rods, cranks, counterweights{} and each candidate's rotor where its catalogue entry gives the inertia. A motor fits when every point of the cycle and the worst holding torque, "
                        "times the safety factor, lie inside its peak torque-speed envelope and the RMS inside its continuous envelope. The table above (Eq. 8) is kept for comparison.</p>",
                        esc(c.cycle_name), esc(cycleDescription(c)), c.cycle_duration_s, c.cycle_rate_Hz, pulley ? ", a pulley's hanging mass" : "");
       h += "<table><tr><th>strategy</th><th>cycle peak at crank [N m]</th><th>raised over holding</th><th>motion over static on the cycle</th><th>needed peak / RMS at motor [N m]</th><th>envelope used: peak / continuous</th><th>motor</th></tr>\n";
@@ -499,7 +499,8 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
         }
         h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.1f} %</td><td>{:.1f} %</td><td>{:.4g} / {:.4g}</td><td>{:.0f} % / {:.0f} %</td><td>{}</td></tr>\n", k == c.best ? " class=\"best\"" : "",
                          esc(r.result.strategy.name()), d.cycle_peak_Nm, d.raise_over_holding_percent, d.raise_over_cycle_static_percent, d.required_motor_peak_Nm, d.required_motor_rms_Nm,
-                         100 * d.peak_use, 100 * d.rms_use, esc(d.fits ? motorWithVoltage(d.name, d.voltage_V) : "none fits: " + d.note));
+                         100 * d.peak_use, 100 * d.rms_use, esc(d.fits ? motorWithVoltage(d.name, d.voltage_V) + (d.rotor_inertia_published ? "" : " (rotor inertia not published: left out)")
+                                    : "none fits: " + d.note));
       }
       h += "</table>\n<div class=\"grid\">" + torqueSpeedChart(c, best.result.strategy.name()) + "</div>\n<div class=\"grid\">" +
            cycleTimeChart(c, best.result.strategy.name()) + "</div>\n";

@@ -275,6 +275,7 @@ std::string compareJson(const ReportInputs& in) {
                                    {"peak_motor_speed_rad_s", dc.peak_speed_rad_s},
                                    {"rms_motor_speed_rad_s", dc.rms_speed_rad_s},
                                    {"reflected_rotor_inertia_kgm2", dc.reflected_inertia_kgm2},
+                                   {"rotor_inertia_published", dc.rotor_inertia_published},
                                    {"peak_envelope_use", dc.peak_use},
                                    {"continuous_envelope_use", dc.rms_use},
                                    {"tolerance_corners_traced", dc.tolerance_corners},
@@ -421,7 +422,7 @@ std::string compareMarkdown(const ReportInputs& in) {
     if (c.cycle_ok) {
       const bool pulley = in.spec->compensation && in.spec->compensation->pulley;
       s += fmt::format("\n### On the {} (the recommendation)\n\n{} ({:.4g} s, {} steps at {:.4g} Hz; docs/dynamics.md). Torque along it: gravity, compensation, and the inertia of platform, payload, "
-                       "rods, cranks, counterweights{} and each candidate's rotor. A motor fits when every point of the cycle and the worst holding torque, times the "
+                       "rods, cranks, counterweights{} and each candidate's rotor where its catalogue entry gives the inertia. A motor fits when every point of the cycle and the worst holding torque, times the "
                        "safety factor, lie inside its peak torque-speed envelope, and the RMS inside its continuous envelope.\n\n",
                        c.cycle_name, cycleDescription(c), c.cycle_duration_s, c.cycle_steps, c.cycle_rate_Hz, pulley ? ", a pulley's hanging mass" : "");
       s += "| strategy | cycle peak at crank [N m] | raised over holding [%] | motion over static on the cycle [%] | needed at motor: peak / RMS [N m] | peak / continuous envelope used | motor |\n|---|---|---|---|---|---|---|\n";
@@ -434,7 +435,8 @@ std::string compareMarkdown(const ReportInputs& in) {
         }
         s += fmt::format("| {} | {:.4g} | {:.1f} | {:.1f} | {:.4g} / {:.4g} | {:.0f} % / {:.0f} % | {} |\n", strategyLabel(c, k), d.cycle_peak_Nm,
                          d.raise_over_holding_percent, d.raise_over_cycle_static_percent, d.required_motor_peak_Nm, d.required_motor_rms_Nm, 100 * d.peak_use, 100 * d.rms_use,
-                         d.fits ? motorWithVoltage(d.name, d.voltage_V) : "none fits: " + d.note);
+                         d.fits ? motorWithVoltage(d.name, d.voltage_V) + (d.rotor_inertia_published ? "" : " (rotor inertia not published: left out)")
+                                : "none fits: " + d.note);
       }
       s += "\nWhat the duty-cycle torque assumes, and leaves out:\n\n";
       for (const std::string& n : c.cycle_notes) s += "- " + n + "\n";
@@ -473,7 +475,7 @@ std::string compareText(const ReportInputs& in, const char* command) {
   if (!c.rate_floor.empty()) s += "parts: " + c.rate_floor + "\n";
   if (!c.search) s += "search off (--search none): the peaks are over the training samples only and can read low\n";
   if (c.sized && c.cycle_ok) {
-    s += "motors sized on the " + c.cycle_name + " (dynamics along the motion, each candidate's rotor included)\n";
+    s += "motors sized on the " + c.cycle_name + " (dynamics along the motion, each candidate's rotor included where its catalogue entry gives the inertia)\n";
     s += cycleLeftOutText(c, "\n");
   } else if (c.sized) {
     s += "WARNING: the motors are sized on the holding torque plus the Eq. 8 crank-inertia estimate, which leaves out the platform's inertia, "
@@ -485,6 +487,7 @@ std::string compareText(const ReportInputs& in, const char* command) {
   for (const auto& p : best.parts) s += "  " + p + "\n";
   if (c.sized && !c.cycle_ok && !best.motor.fits) s += "  motor: " + best.motor.reason + "\n";
   if (c.sized && c.cycle_ok && !best.duty.fits) s += "  motor: " + best.duty.note + "\n";
+  if (c.sized && c.cycle_ok && best.duty.fits && !best.duty.rotor_inertia_published) s += "  motor: " + rotorInertiaWords(best.duty) + "\n";
   bool header = false;
   for (const StrategyRun& r : c.runs)
     if (const std::string b = buildableLine(*in.spec, r.result, r.buildable); !b.empty()) {

@@ -78,7 +78,8 @@ struct DutyCycleChoice {
   double required_motor_rms_Nm = 0;
   double peak_speed_rad_s = 0;         // at the motor's output
   double rms_speed_rad_s = 0;
-  double reflected_inertia_kgm2 = 0;   // the motor's rotor, at the crank
+  double reflected_inertia_kgm2 = 0;   // the motor's rotor, at the crank (0 when its catalogue entry gives no inertia)
+  bool rotor_inertia_published = true;  // the entry gives it: else the rotor's acceleration torque is left out
   double cycle_peak_Nm = 0;            // at the crank, with that rotor inertia
   double raise_over_holding_percent = 0;  // max(cycle peak, holding) over the holding worst case
   double cycle_static_peak_Nm = 0;        // the largest static torque at the cycle's poses, at the crank
@@ -91,6 +92,8 @@ struct DutyCycleChoice {
 // the worst holding torque, or that it stays within it, and what the motion adds on the cycle's own
 // poses over their static torque ("the motion raises the torque 4.2 % over ...; the cycle's peak is ...").
 std::string motionRaiseWords(const DutyCycleChoice& choice);
+// That the chosen motor's rotor inertia is left out (its catalogue entry gives none), or "".
+std::string rotorInertiaWords(const DutyCycleChoice& choice);
 
 // A strategy's cycle thinned for charts (at most `points` steps, evenly): time, and for the motor
 // with the largest cycle peak its torque at the crank (the payload case's extreme) and its rate.
