@@ -1,3 +1,4 @@
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -247,6 +248,38 @@ TEST(ReportCli, AMotorWithNoPublishedRotorInertiaIsSaidToLeaveItOut) {
 // and with catalogue parts only strategies that can be built, by their buildable worst case (at
 // the parts' tolerance corners when higher; issue 12): on every committed example, recomputed
 // from report.json's own numbers.
+// The parts list is of the design bought: where a strategy has a buildable design, every catalogue
+// part is named in it, and its rates and made masses are the buildable design's parameters, not
+// the ideal optimum's (issue 12: the list a builder orders from and the design sized on agree).
+TEST(ReportParts, TheStrategysPartsListIsOfItsBuildableDesign) {
+  int checked = 0;
+  for (const char* d : {"seed-6rss", "motion-sim-rotary", "camera-positioner"}) {
+    std::ifstream in(repoPath(std::string("reports/") + d + "/report.json"));
+    const json j = json::parse(in);
+    for (const json& s : j["strategies"]) {
+      if (s["buildable"].is_null() || !s["buildable"]["evaluated"].get<bool>()) continue;
+      const json& b = s["buildable"];
+      std::string all;
+      for (const json& line : s["parts"]) all += line.get<std::string>() + "\n";
+      for (const json& part : b["parts"]) EXPECT_NE(all.find(part["id"].get<std::string>()), std::string::npos) << d << " " << s["strategy"] << ": " << all;
+      const json& prm = b["parameters"];
+      auto has = [&](const char* key, double v, const char* unit) {
+        if (!prm.contains(key)) return;
+        const std::string want = fmt::format("{:.4g} {}", v * prm[key]["value"].get<double>(), unit);
+        EXPECT_NE(all.find(want), std::string::npos) << d << " " << s["strategy"] << ": " << want << " not in " << all;
+        ++checked;
+      };
+      has("torsion_spring.stiffness_Nm_per_rad", 1.0, "N m/rad");
+      has("extension_spring.stiffness_N_per_m", 1.0, "N/m");
+      if (prm.contains("counterweight.mass_kg")) {  // grams below 1 kg, as the list writes it
+        const bool kg = prm["counterweight.mass_kg"]["value"].get<double>() >= 1;
+        has("counterweight.mass_kg", kg ? 1.0 : 1e3, kg ? "kg" : "g");
+      }
+    }
+  }
+  EXPECT_GE(checked, 6);
+}
+
 TEST(ReportRecommendation, TheSimplestBuildableStrategyWithinThreePercentOfTheLowestIsRecommended) {
   for (const char* d : {"seed-6rss", "motion-sim-rotary", "camera-positioner"}) {
     std::ifstream in(repoPath(std::string("reports/") + d + "/report.json"));

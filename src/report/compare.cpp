@@ -145,8 +145,17 @@ std::string fmtNum(double v, int digits = 4) {
 
 }  // namespace
 
-std::vector<std::string> partsList(const CompensationModel& model, const OptimiseResult& r, const DesignSpec& spec) {
+std::vector<std::string> partsList(const CompensationModel& model, const OptimiseResult& r, const DesignSpec& spec,
+                                   const std::vector<ChosenPart>* bought) {
   std::vector<std::string> parts;
+  // A bought part's id after its kind, and a gas spring's own stroke.
+  auto part = [&](ElementKind k) -> const ChosenPart* {
+    if (bought)
+      for (const ChosenPart& q : *bought)
+        if (q.element == k) return &q;
+    return nullptr;
+  };
+  auto id = [&](ElementKind k) { return part(k) ? " " + part(k)->id : std::string(); };
   const std::string L = spec.units.length_name, A = spec.units.angle_name;
   const double Ls = spec.units.length_m, As = spec.units.angle_rad;
   const int sets = model.sets();
@@ -158,11 +167,11 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
     const std::string count = std::to_string(per_set) + " x ";
     const std::string which = sets == 1 ? "" : sets == 3 ? " (pair " + std::to_string(s + 1) + ")" : " (leg " + std::to_string(s + 1) + ")";
     if (r.strategy.torsion && needed(ElementKind::Torsion))
-      parts.push_back(count + "torsion spring" + which + ": k = " + fmtNum(p.torsion[q].stiffness_Nm_per_rad) + " N m/rad, neutral at " +
+      parts.push_back(count + "torsion spring" + id(ElementKind::Torsion) + which + ": k = " + fmtNum(p.torsion[q].stiffness_Nm_per_rad) + " N m/rad, neutral at " +
                       fmtNum(p.torsion[q].neutral_angle_rad / As) + " " + A);
     if (r.strategy.extension && needed(ElementKind::Extension)) {
       const ExtensionParams& e = p.extension[q];
-      parts.push_back(count + "extension spring" + which + ": k = " + fmtNum(e.stiffness_N_per_m) + " N/m, free length " +
+      parts.push_back(count + "extension spring" + id(ElementKind::Extension) + which + ": k = " + fmtNum(e.stiffness_N_per_m) + " N/m, free length " +
                       fmtNum(e.free_length_m / Ls) + " " + L + ", initial tension " + fmtNum(e.initial_tension_N) + " N; anchor (u, w) = (" +
                       fmtNum(e.anchor_u_m / Ls) + ", " + fmtNum(e.anchor_w_m / Ls) + ") " + L + " from the pivot; on the crank at " +
                       fmtNum(e.attach_radius_m / Ls) + " " + L + ", " + fmtNum(e.attach_angle_rad / As) + " " + A);
@@ -176,11 +185,13 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
   if (r.strategy.central && needed(ElementKind::Central) && p.central) {
     const CentralSpringSpec& c = *model.central();
     const CentralParams& q = *p.central;
-    parts.push_back(std::string("1 x central ") + (c.kind == CentralKind::GasSpring ? "gas spring" : "extension spring") + ": " +
-                    fmtNum(q.preload_N) + " N at home, k = " + fmtNum(q.stiffness_N_per_m) + " N/m; anchor " + fmtNum(q.anchor_depth_m / Ls) +
+    const ChosenPart* gas = part(ElementKind::Central);
+    const double l_lo = gas ? gas->extended_length_m - gas->stroke_m : c.min_length_m, l_hi = gas ? gas->extended_length_m : c.max_length_m;
+    parts.push_back(std::string("1 x central ") + (c.kind == CentralKind::GasSpring ? "gas spring" : "extension spring") + id(ElementKind::Central) +
+                    ": " + fmtNum(q.preload_N) + " N at home, k = " + fmtNum(q.stiffness_N_per_m) + " N/m; anchor " + fmtNum(q.anchor_depth_m / Ls) +
                     " " + L + " below home, attached at (" + fmtNum(q.attachment_x_m / Ls) + ", " + fmtNum(q.attachment_y_m / Ls) + ", " +
-                    fmtNum(q.attachment_z_m / Ls) + ") " + L + " on the platform; stroke " + fmtNum(c.min_length_m / Ls) + "-" +
-                    fmtNum(c.max_length_m / Ls) + " " + L);
+                    fmtNum(q.attachment_z_m / Ls) + ") " + L + " on the platform; " + (gas ? "working length " : "stroke ") + fmtNum(l_lo / Ls) +
+                    "-" + fmtNum(l_hi / Ls) + " " + L);
   }
   if (r.strategy.pulley && needed(ElementKind::Pulley) && p.central) {
     const CentralSpringSpec& c = *model.central();
@@ -261,8 +272,11 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
   run.rms_Nm = count > 0 ? std::sqrt(ss / static_cast<double>(count)) : 0.0;
   const double per = count > 0 ? static_cast<double>(count) / 6.0 : 1.0;
   run.rms_per_motor_Nm = (ssm / per).cwiseSqrt();
-  run.parts = partsList(model, run.result, spec);
-  run.crank_inertia_kgm2 = I_dec + run.result.added_inertia_kgm2.maxCoeff();
+  // What is bought: the buildable design when there is one (bom.csv lists the same), else the ideal.
+  const bool bought = run.buildable.evaluated;
+  run.parts = bought ? partsList(model, run.buildable.result, spec, &run.buildable.parts) : partsList(model, run.result, spec);
+  run.parts_are_buildable = bought;
+  run.crank_inertia_kgm2 = I_dec + (bought ? run.buildable.result : run.result).added_inertia_kgm2.maxCoeff();
   if (cmp.sized) {
     run.dynamic_torque_Nm = run.crank_inertia_kgm2 * cmp.motors.crank_acceleration_rad_s2;
     // The holding torque sized on: the highest of the ideal, the buildable and the tolerance
@@ -524,7 +538,20 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
                         what, b.tolerance_worst_case_Nm, w > 0 ? 100 * (b.tolerance_worst_case_Nm / w - 1) : 0.0, top->label);
   }
   if (!b.tolerance_note.empty()) line += "; " + b.tolerance_note;
-  for (const std::string& l : b.left_ideal) line += "; " + l;
+  for (const std::string& l : b.left_ideal) {
+    line += "; " + l;
+    // Made parts take the buildable design's values, which its re-optimised mounting moved.
+    const CompensationParams& q = b.result.params;
+    if (l.rfind("counterweight", 0) == 0)
+      for (std::size_t k = 0; k < q.counterweight.size(); ++k) {
+        const CounterweightParams& w = q.counterweight[k];
+        line += fmt::format("{}{:.4g} g at {:.4g} {}, {:.4g} {} from the crank{}", k ? ", " : ": ", 1e3 * w.mass_kg, w.arm_radius_m / L, Ln,
+                            w.angle_offset_rad / A, spec.units.angle_name,
+                            q.counterweight.size() > 1 ? " (" + legsOfSet(static_cast<int>(k), static_cast<int>(q.counterweight.size())) + ")" : "");
+      }
+    if (l.rfind("pulley", 0) == 0 && q.central)
+      line += fmt::format(": {:.4g} kg, the pulley {:.4g} {} above home", q.central->preload_N / spec.gravity_B.norm(), -q.central->anchor_depth_m / L, Ln);
+  }
   return line;
 }
 

@@ -573,9 +573,9 @@ BuildableChoice chooseBuildable(OptimiseContext& ctx, const OptimiseResult& idea
   const CentralSpringSpec* cspec = ctx.spec().compensation && ctx.spec().compensation->central ? &*ctx.spec().compensation->central : nullptr;
   const bool central_needed = needed(ideal, ElementKind::Central);
   const bool gas = central_needed && cspec && cspec->kind == CentralKind::GasSpring;
-  if (needed(ideal, ElementKind::Counterweight)) c.left_ideal.push_back("counterweight: a machined mass, made to the optimum (no catalogue)");
+  if (needed(ideal, ElementKind::Counterweight)) c.left_ideal.push_back("counterweight: a machined mass, made to the buildable design's values (no catalogue)");
   if (needed(ideal, ElementKind::Pulley))
-    c.left_ideal.push_back("pulley: a hanging mass made to the optimum on a cable over a fixed pulley (no catalogue)");
+    c.left_ideal.push_back("pulley: a hanging mass on a cable over a fixed pulley, made to the buildable design's values (no catalogue)");
   if (central_needed && !gas)
     c.left_ideal.push_back("central_spring: kept ideal; no catalogue choice for a central extension spring (docs/report.md section 4.4)");
   if (!torsion && !extension && !gas) return c;

@@ -57,7 +57,7 @@ DisplayUnit torqueUnit(const Comparison& c) {
 }
 DisplayUnit massUnit(const Comparison& c) {
   double m = 0;
-  for (const auto& r : c.runs) m = std::max(m, r.result.added_mass_kg);
+  for (const auto& r : c.runs) m = std::max(m, boughtResult(r).added_mass_kg);
   return m >= 1 ? DisplayUnit{1.0, "kg"} : DisplayUnit{1e3, "g"};
 }
 
@@ -397,7 +397,8 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
        fmt::format(" &mdash; worst-case motor torque {:.4g} {}, {:.1f} % less than without compensation ({:.4g} {})</div>",
                    tu.scale * best.result.peak_worst_case_Nm, tu.name, best.result.reductionPercent(), tu.scale * best.result.peak_uncompensated_worst_case_Nm, tu.name);
   if (const std::string t = recommendationPartsNote(c, tu.scale, tu.name); !t.empty()) h += "<div>" + esc(t) + "</div>";
-  h += "<div>Parts:</div><ul>";
+  h += best.parts_are_buildable ? "<div>Parts (its buildable design: catalogue springs, mounting re-optimised; what bom.csv lists and the motor is sized on):</div><ul>"
+                                : "<div>Parts:</div><ul>";
   for (const auto& p : best.parts) h += "<li>" + esc(p) + "</li>";
   if (const std::string b = buildableLine(*in.spec, best.result, best.buildable); !b.empty()) h += "<li>" + esc(b) + "</li>";
   h += "</ul>";
@@ -431,12 +432,12 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     h += fmt::format("<tr{}><td>{}</td><td>{}</td><td>{:.4g}</td><td>{}</td><td>{:.1f} %</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.3g}</td>", k == c.best ? " class=\"best\"" : "",
                      esc(r.result.strategy.name()), esc(toString(r.result.summary.termination)), tu.scale * r.result.peak_worst_case_Nm,
                      esc(c.catalogue_parts ? buildableCell(r, 4, tu.scale) : std::string("off")), r.result.reductionPercent(),
-                     tu.scale * r.rms_Nm, mu.scale * r.result.added_mass_kg, r.result.added_inertia_kgm2.maxCoeff());
+                     tu.scale * r.rms_Nm, mu.scale * boughtResult(r).added_mass_kg, boughtResult(r).added_inertia_kgm2.maxCoeff());
     if (c.sized) h += "<td>" + esc(motorLabel(c, r)) + "</td>";
     h += "</tr>\n";
   }
   h += "</table>\n<p class=\"note\">";
-  h += c.catalogue_parts ? "<b>buildable</b>: the worst case with catalogue springs and their mounting re-optimised (over the parts' tolerance corners where a part states one); - nothing to buy; none: no catalogue part fits; "
+  h += c.catalogue_parts ? "<b>buildable</b>: the worst case with catalogue springs and their mounting re-optimised (over the parts' tolerance corners where a part states one); - nothing to buy; none: no catalogue part fits; added mass and inertia: of the design bought, the buildable one where there is one; "
                            "^ a central extension spring stays ideal. The parts:</p><ul>"
                          : "<b>buildable</b>: off (--parts ideal): every figure is for ideal parts.</p><ul>";
   if (!c.rate_floor.empty()) h += "<li>" + esc("Parts: " + c.rate_floor + ".") + "</li>";

@@ -334,7 +334,8 @@ std::string compareMarkdown(const ReportInputs& in) {
                    best.result.strategy.name(), best.result.peak_worst_case_Nm, best.result.reductionPercent(),
                    best.result.peak_uncompensated_worst_case_Nm);
   if (const std::string t = recommendationPartsNote(c, 1.0, "N m"); !t.empty()) s += t + "\n\n";
-  s += "Parts:\n\n";
+  s += best.parts_are_buildable ? "Parts (its buildable design: catalogue springs, mounting re-optimised; what bom.csv lists and the motor is sized on):\n\n"
+                                : "Parts:\n\n";
   for (const auto& p : best.parts) s += "- " + p + "\n";
   if (const std::string b = buildableLine(*in.spec, best.result, best.buildable); !b.empty()) s += "- " + b + "\n";
   if (c.sized && c.cycle_ok)
@@ -356,10 +357,10 @@ std::string compareMarkdown(const ReportInputs& in) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
     s += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} | {:.1f} | {:.4g} | {:.4g} | {:.4g} |\n", strategyLabel(c, k), toString(r.result.summary.termination),
                      r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 4) : std::string("off"),
-                     r.result.reductionPercent(), r.rms_Nm, r.result.added_mass_kg, r.result.added_inertia_kgm2.maxCoeff());
+                     r.result.reductionPercent(), r.rms_Nm, boughtResult(r).added_mass_kg, boughtResult(r).added_inertia_kgm2.maxCoeff());
   }
   s += c.catalogue_parts ? "\n*buildable*: the worst case with catalogue springs and their mounting re-optimised (over the parts' tolerance corners where a part states one; section \"Parts per strategy\"); - nothing to buy; "
-                           "none: no catalogue part fits (not recommended); "
+                           "none: no catalogue part fits (not recommended); added mass and inertia: of the design bought, the buildable one where there is one; "
                            "^ a central extension spring stays ideal.\n"
                          : "\n*buildable*: off (`--parts ideal`): every figure is for ideal parts.\n";
   if (!c.rate_floor.empty()) s += "\nParts: " + c.rate_floor + ".\n";
@@ -467,10 +468,10 @@ std::string compareText(const ReportInputs& in, const char* command) {
     s += fmt::format("{:<34} {:>14.5g} {:>14.5g} {:>15} {:>9.1f}% {:>10.4g} {:>10.4g}  {}\n",
                      (k == c.best ? "* " : "  ") + r.result.strategy.name() + (ok ? "" : std::string(" (") + toString(r.result.summary.termination) + ")"),
                      r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 5) : std::string("off"),
-                     r.result.reductionPercent(), r.rms_Nm, r.result.added_mass_kg, motorLabel(c, r));
+                     r.result.reductionPercent(), r.rms_Nm, boughtResult(r).added_mass_kg, motorLabel(c, r));
   }
   s += c.catalogue_parts ? "buildable: the worst case with catalogue springs, mounting re-optimised (over their tolerance corners where a part states one; parts below); - nothing to buy; none: no catalogue part fits; "
-                           "^ a central extension spring stays ideal; * the best strategy\n"
+                           "^ a central extension spring stays ideal; mass: of the design bought, the buildable one where there is one; * the best strategy\n"
                          : "buildable: off (--parts ideal): every figure is for ideal parts; * the best strategy\n";
   if (!c.rate_floor.empty()) s += "parts: " + c.rate_floor + "\n";
   if (!c.search) s += "search off (--search none): the peaks are over the training samples only and can read low\n";
@@ -482,7 +483,7 @@ std::string compareText(const ReportInputs& in, const char* command) {
          "not on a duty cycle: " + c.cycle_message + "\n";
   }
   const StrategyRun& best = c.runs[static_cast<std::size_t>(c.best)];
-  s += "best: " + best.result.strategy.name() + "\n";
+  s += "best: " + best.result.strategy.name() + (best.parts_are_buildable ? " (the parts of its buildable design, as bom.csv lists them)" : "") + "\n";
   if (const std::string t = unbuildableNote(c); !t.empty()) s += "  " + t + "\n";
   for (const auto& p : best.parts) s += "  " + p + "\n";
   if (c.sized && !c.cycle_ok && !best.motor.fits) s += "  motor: " + best.motor.reason + "\n";

@@ -37,7 +37,8 @@ struct StrategyRun {
   double rms_Nm = 0;                // motor torque RMS over samples, legs and payloads
   Vec6 rms_per_motor_Nm = Vec6::Zero();
   SpringStats springs;
-  std::vector<std::string> parts;   // human-readable parts list
+  std::vector<std::string> parts;   // human-readable parts list of the design bought: the buildable one when there is one
+  bool parts_are_buildable = false;  // parts lists the buildable design (catalogue springs, its re-optimised mounting)
   double crank_inertia_kgm2 = 0;    // decoupled inertia (seed Eq. 8) + what the strategy adds, worst leg
   double dynamic_torque_Nm = 0;     // crank_inertia * required acceleration
   double holding_sized_Nm = 0;      // the worst holding torque the motors are sized on: max(ideal, buildable)
@@ -105,8 +106,13 @@ std::vector<Strategy> strategiesAllowed(const DesignSpec& spec);
 // the seed's cranks).
 double decoupledCrankInertia(const Platform& platform);
 
-// Human-readable parts of a result, in the design's units.
-std::vector<std::string> partsList(const CompensationModel& model, const OptimiseResult& result, const DesignSpec& spec);
+// The design bought: the buildable one when there is one, else the ideal optimum.
+inline const OptimiseResult& boughtResult(const StrategyRun& r) { return r.buildable.evaluated ? r.buildable.result : r.result; }
+
+// Human-readable parts of a result, in the design's units. With `bought` (a buildable design's
+// catalogue parts), each spring line names its part.
+std::vector<std::string> partsList(const CompensationModel& model, const OptimiseResult& result, const DesignSpec& spec,
+                                   const std::vector<ChosenPart>* bought = nullptr);
 
 MotorChoice chooseMotor(const MotorsSpec& motors, const std::vector<MotorEntry>& catalogue, double holding_Nm,
                         double rms_Nm, double dynamic_Nm);
