@@ -8,6 +8,10 @@
 
 #include "counterpoise/cli/cli.hpp"
 #include "counterpoise/report/compare.hpp"
+#include "counterpoise/compensation/compensation.hpp"
+#include "counterpoise/design/parse.hpp"
+#include "counterpoise/model/platform.hpp"
+#include "counterpoise/workspace/workspace.hpp"
 #include "counterpoise/report/report.hpp"
 #include "cli_run.hpp"
 #include "test_support.hpp"
@@ -204,6 +208,62 @@ TEST(ReportCli, CatalogueWhereNothingFitsIsReported) {
   const CliRun bad = run({"compare", repoPath("designs/seed-6rss.json"), "--catalogue", writeTemp("bad-cat.json", "{\"motors\": 3}"), "--quiet"});
   EXPECT_EQ(bad.code, 2);
   EXPECT_NE(bad.err.find("at /motors"), std::string::npos) << bad.err;
+}
+
+// With per_pair sharing one pair's counterweight can do nothing while the others work: its line
+// says so rather than listing a 0 g part to make (the optimiser's not_needed rule, per set).
+TEST(ReportParts, APairWhoseCounterweightDoesNothingIsNotAPartToMake) {
+  DesignSpec spec = loadDesignFile(repoPath("designs/seed-6rss.json"));
+  spec.compensation->sharing = Sharing::PerPair;
+  const Platform m = buildPlatform(spec);
+  Strategy s;
+  std::string err;
+  ASSERT_TRUE(parseStrategy("counterweight", s, err)) << err;
+  const CompensationModel model(m, spec, s);
+  OptimiseResult r;
+  r.strategy = s;
+  r.params = model.neutral();
+  ASSERT_EQ(r.params.counterweight.size(), 3u);
+  for (CounterweightParams& c : r.params.counterweight) c.mass_kg = 0.02;
+  r.params.counterweight[1].mass_kg = 1e-12;
+  const std::vector<std::string> parts = partsList(model, r, spec);
+  ASSERT_EQ(parts.size(), 3u);
+  EXPECT_EQ(parts[0].rfind("2 x counterweight (pair 1): 20 g at", 0), 0u) << parts[0];
+  EXPECT_EQ(parts[1], "no counterweight (pair 2) (not needed: its optimum does nothing there)");
+  EXPECT_EQ(parts[2].rfind("2 x counterweight (pair 3): 20 g at", 0), 0u) << parts[2];
+}
+
+// A strategy whose optimisation fails has no figures: every table says "failed" where its numbers
+// would be (not 0), its parts and sizing give the termination and why, and it is not "none fits"
+// (issue 15 item 4). One exchange round makes the seed's nonconvex strategies fail for real.
+TEST(ReportFailed, AFailedStrategyShowsNoFiguresAndSaysWhy) {
+  const DesignSpec spec = loadDesignFile(repoPath("designs/seed-6rss.json"));
+  const Platform m = buildPlatform(spec);
+  SampleOptions so;
+  so.samples = 600;
+  so.seed = 5;
+  const WorkspaceSamples w = sampleWorkspace(m, *spec.workspace, so);
+  OptimiseOptions oo;
+  oo.exchange.max_rounds = 1;
+  const Comparison c = compareStrategies(m, spec, w, so, builtinMotorCatalogue(), oo, false);
+  const ReportInputs in{&m, &spec, &w, &c, nullptr, "seed-6rss.json"};
+  const std::string md = compareMarkdown(in), text = compareText(in);
+  int failed = 0;
+  for (const StrategyRun& r : c.runs) {
+    if (r.result.summary.IsSolutionUsable()) continue;
+    ++failed;
+    const std::string why = failedWords(r.result);
+    EXPECT_EQ(why.rfind("the optimisation failed (", 0), 0u) << why;
+    ASSERT_EQ(r.parts.size(), 1u);
+    EXPECT_EQ(r.parts[0], why);
+    EXPECT_EQ(r.duty.note, why);
+    const std::string name = r.result.strategy.name();
+    EXPECT_NE(md.find("| " + name + " | " + toString(r.result.summary.termination) + " | failed | failed |"), std::string::npos) << md;
+    EXPECT_NE(md.find("- **" + name + "**: " + why), std::string::npos) << md;
+    EXPECT_NE(text.find("  " + name + " (" + toString(r.result.summary.termination) + ")"), std::string::npos) << text;
+  }
+  EXPECT_GE(failed, 1);
+  EXPECT_EQ(md.find("not sized ()"), std::string::npos) << md;
 }
 
 // A motor whose catalogue entry gives no rotor inertia is sized without its rotor's acceleration

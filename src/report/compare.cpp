@@ -166,7 +166,13 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
     const std::size_t q = static_cast<std::size_t>(s);
     const std::string count = std::to_string(per_set) + " x ";
     const std::string which = sets == 1 ? "" : sets == 3 ? " (pair " + std::to_string(s + 1) + ")" : " (leg " + std::to_string(s + 1) + ")";
-    if (r.strategy.torsion && needed(ElementKind::Torsion))
+    // One set of an element may do nothing while the others work (per_pair, per_leg): the rule of
+    // the optimiser's not_needed (a force-like figure within 1e-9 of its upper bound of 0), per set.
+    const auto idle = [](double v, const Bound& b) { return v <= 1e-9 * std::max(std::abs(b.hi), 1e-300); };
+    const std::string nothing = " (not needed: its optimum does nothing there)";
+    if (r.strategy.torsion && needed(ElementKind::Torsion) && idle(p.torsion[q].stiffness_Nm_per_rad, model.torsion()->bounds.stiffness_Nm_per_rad))
+      parts.push_back("no torsion spring" + which + nothing);
+    else if (r.strategy.torsion && needed(ElementKind::Torsion))
       parts.push_back(count + "torsion spring" + id(ElementKind::Torsion) + which + ": k = " + fmtNum(p.torsion[q].stiffness_Nm_per_rad) + " N m/rad, neutral at " +
                       fmtNum(p.torsion[q].neutral_angle_rad / As) + " " + A);
     if (r.strategy.extension && needed(ElementKind::Extension)) {
@@ -176,7 +182,9 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
                       fmtNum(e.anchor_u_m / Ls) + ", " + fmtNum(e.anchor_w_m / Ls) + ") " + L + " from the pivot; on the crank at " +
                       fmtNum(e.attach_radius_m / Ls) + " " + L + ", " + fmtNum(e.attach_angle_rad / As) + " " + A);
     }
-    if (r.strategy.counterweight && needed(ElementKind::Counterweight)) {
+    if (r.strategy.counterweight && needed(ElementKind::Counterweight) && idle(p.counterweight[q].mass_kg, model.counterweight()->bounds.mass_kg)) {
+      parts.push_back("no counterweight" + which + nothing);
+    } else if (r.strategy.counterweight && needed(ElementKind::Counterweight)) {
       const CounterweightParams& c = p.counterweight[q];
       parts.push_back(count + "counterweight" + which + ": " + (c.mass_kg >= 1 ? fmtNum(c.mass_kg) + " kg at " : fmtNum(1e3 * c.mass_kg) + " g at ") + fmtNum(c.arm_radius_m / Ls) + " " + L + ", " +
                       fmtNum(c.angle_offset_rad / As) + " " + A + " from the crank");
@@ -215,7 +223,14 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
              const Comparison& cmp, const std::vector<MotorEntry>& catalogue, const DutyCycleTrace& cycle) {
   const Strategy& s = run.result.strategy;
   const CompensationModel model(m, spec, s);
-  if (!run.result.summary.IsSolutionUsable()) return;
+  if (!run.result.summary.IsSolutionUsable()) {
+    // No figures: said in place of the parts and the sizing, not left blank or read as 0.
+    const std::string why = failedWords(run.result);
+    run.parts = {why};
+    run.motor.reason = why;
+    run.duty.note = why;
+    return;
+  }
   const CompensationParams& p = run.result.params;
   PoseData d;
   double ss = 0;
@@ -646,6 +661,11 @@ std::string cycleLeftOutText(const Comparison& c, const std::string& end) {
   std::string s;
   for (const std::string& m : c.cycle_left_out) s += "Left out of the motor sizing, since the machine cannot make it: " + m + end;
   return s;
+}
+
+std::string failedWords(const OptimiseResult& r) {
+  return std::string("the optimisation failed (") + toString(r.summary.termination) + (r.summary.message.empty() ? "" : ": " + r.summary.message) +
+         "): no worst case, no parts, not sized";
 }
 
 std::string motorLabel(const Comparison& c, const StrategyRun& r) {

@@ -429,6 +429,13 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
   h += "</tr>\n";
   for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
+    if (!r.result.summary.IsSolutionUsable()) {
+      h += fmt::format("<tr><td>{}</td><td>{}</td><td>failed</td><td>-</td><td>-</td><td>-</td><td>-</td><td>-</td>", esc(r.result.strategy.name()),
+                       esc(toString(r.result.summary.termination)));
+      if (c.sized) h += "<td>" + esc(motorLabel(c, r)) + "</td>";
+      h += "</tr>\n";
+      continue;
+    }
     h += fmt::format("<tr{}><td>{}</td><td>{}</td><td>{:.4g}</td><td>{}</td><td>{:.1f} %</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.3g}</td>", k == c.best ? " class=\"best\"" : "",
                      esc(r.result.strategy.name()), esc(toString(r.result.summary.termination)), tu.scale * r.result.peak_worst_case_Nm,
                      esc(c.catalogue_parts ? buildableCell(r, 4, tu.scale) : std::string("off")), r.result.reductionPercent(),

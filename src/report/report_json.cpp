@@ -355,6 +355,10 @@ std::string compareMarkdown(const ReportInputs& in) {
   s += "## Strategies\n\n| strategy | status | peak on training samples [N m] | worst case [N m] | buildable [N m] | reduction [%] | RMS [N m] | added mass [kg] | added inertia per crank [kg m^2] |\n|---|---|---|---|---|---|---|---|---|\n";
   for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
+    if (!r.result.summary.IsSolutionUsable()) {
+      s += fmt::format("| {} | {} | failed | failed | - | - | - | - | - |\n", strategyLabel(c, k), toString(r.result.summary.termination));
+      continue;
+    }
     s += fmt::format("| {} | {} | {:.4g} | {:.4g} | {} | {:.1f} | {:.4g} | {:.4g} | {:.4g} |\n", strategyLabel(c, k), toString(r.result.summary.termination),
                      r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 4) : std::string("off"),
                      r.result.reductionPercent(), r.rms_Nm, boughtResult(r).added_mass_kg, boughtResult(r).added_inertia_kgm2.maxCoeff());
@@ -465,6 +469,12 @@ std::string compareText(const ReportInputs& in, const char* command) {
   for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
     const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
     const bool ok = r.result.summary.IsSolutionUsable();
+    if (!ok) {
+      s += fmt::format("{:<34} {:>14} {:>14} {:>15} {:>10} {:>10} {:>10}  {}\n",
+                       (k == c.best ? "* " : "  ") + r.result.strategy.name() + " (" + toString(r.result.summary.termination) + ")", "failed", "failed", "-",
+                       "-", "-", "-", motorLabel(c, r));
+      continue;
+    }
     s += fmt::format("{:<34} {:>14.5g} {:>14.5g} {:>15} {:>9.1f}% {:>10.4g} {:>10.4g}  {}\n",
                      (k == c.best ? "* " : "  ") + r.result.strategy.name() + (ok ? "" : std::string(" (") + toString(r.result.summary.termination) + ")"),
                      r.result.peak_training_Nm, r.result.peak_worst_case_Nm, c.catalogue_parts ? buildableCell(r, 5) : std::string("off"),
