@@ -294,6 +294,15 @@ TEST(ReportCli, AMotorWithNoPublishedRotorInertiaIsSaidToLeaveItOut) {
     const double ratio = seed.motors->gear_ratio;
     EXPECT_NEAR(dc["reflected_rotor_inertia_kgm2"].get<double>(), k == 0 ? 0.0 : 1e-4 * ratio * ratio, 1e-15);
     need[k] = dc["cycle_peak_torque_Nm"].get<double>();  // at the crank, with the rotor's J alpha
+    // The Eq. 8 rule too (docs/report.md section 4.1): rotor = J n^2 alpha, in the needed peak.
+    const json& sz = out["strategies"][0]["sizing"];
+    const MotorsSpec& ms = *seed.motors;
+    const double rotor = k == 0 ? 0.0 : 1e-4 * ratio * ratio * ms.crank_acceleration_rad_s2;
+    EXPECT_EQ(sz["rotor_inertia_published"].get<bool>(), k == 1);
+    EXPECT_NEAR(sz["rotor_dynamic_torque_Nm"].get<double>(), rotor, 1e-15);
+    const double peak = ms.safety_factor * (sz["peak_holding_torque_Nm"].get<double>() + sz["dynamic_torque_Nm"].get<double>() + rotor) /
+                        (ms.gear_ratio * ms.gear_efficiency);
+    EXPECT_NEAR(sz["required_motor_peak_Nm"].get<double>(), peak, 1e-12 * peak);
     const CliRun t = run({"compare", repoPath("designs/seed-6rss.json"), "--samples", "300", "--parts", "ideal", "--catalogue", cat, "--quiet"});
     ASSERT_EQ(t.code, 0) << t.err;
     EXPECT_EQ(t.out.find("Big test motor's catalogue entry gives no rotor inertia, so the torque to accelerate its own rotor is left out") !=

@@ -64,12 +64,20 @@ MotorChoice chooseMotor(const MotorsSpec& ms, const std::vector<MotorEntry>& cat
                         double dynamic) {
   MotorChoice c;
   const double through = ms.gear_ratio * ms.gear_efficiency;
-  c.required_peak_Nm = ms.safety_factor * (holding + dynamic) / through;
   c.required_rms_Nm = ms.safety_factor * rms / through;
   c.required_speed_rpm = ms.crank_speed_rad_s * ms.gear_ratio * 60.0 / (2 * M_PI);
+  // Each candidate's own rotor adds J_out n^2 alpha at the crank (docs/motor-catalogue.md section 5).
+  const auto withRotor = [&](const MotorEntry* e) {
+    const std::optional<double> J = e ? e->reflectedInertiaKgm2() : std::nullopt;
+    c.rotor_inertia_published = J.has_value();
+    c.rotor_dynamic_Nm = J.value_or(0.0) * ms.gear_ratio * ms.gear_ratio * ms.crank_acceleration_rad_s2;
+    c.required_peak_Nm = ms.safety_factor * (holding + dynamic + c.rotor_dynamic_Nm) / through;
+  };
+  withRotor(nullptr);
   const std::vector<const MotorEntry*> cands = candidateMotorsSmallestFirst(ms, catalogue);
   for (const MotorEntry* e : cands) {
     const MotorRating& r = *e->rating(ms.voltage_V);
+    withRotor(e);
     if (r.stall_torque_Nm < c.required_peak_Nm || r.rated_torque_Nm < c.required_rms_Nm) continue;
     // Linear torque-speed line of a DC motor: speed at the peak torque.
     const double speed = r.no_load_speed_rpm * (1.0 - c.required_peak_Nm / r.stall_torque_Nm);
@@ -86,6 +94,7 @@ MotorChoice chooseMotor(const MotorsSpec& ms, const std::vector<MotorEntry>& cat
     c.reason = ms.voltage_V ? fmt::format("no candidate motor is rated at {:g} V", *ms.voltage_V) : std::string("the catalogue has no candidate motors");
   } else {
     const MotorEntry* big = cands.back();
+    withRotor(big);  // the figures quoted are the strongest candidate's
     const MotorRating& br = *big->rating(ms.voltage_V);
     const double speed = br.no_load_speed_rpm * std::max(0.0, 1.0 - c.required_peak_Nm / br.stall_torque_Nm);
     std::string why;

@@ -480,14 +480,16 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
   if (c.sized) {
     h += fmt::format("<h2>Motor sizing</h2><p class=\"note\">Safety factor {}, gear ratio {} at efficiency {}, crank speed {:.4g} rad/s, acceleration {:.4g} rad/s&sup2;. "
                      "Dynamic torque = decoupled crank inertia (seed Eq. 8) plus the inertia a strategy adds, times the acceleration; the platform's own inertia is not included. "
+                     "The motor's rotor: its catalogue inertia reflected to the crank, times the acceleration, where the entry gives it. "
                      "A motor fits when its stall torque covers the peak, its rated torque the RMS, and its speed on a linear torque-speed line at the peak covers the crank speed.</p>",
                      c.motors.safety_factor, c.motors.gear_ratio, c.motors.gear_efficiency, c.motors.crank_speed_rad_s, c.motors.crank_acceleration_rad_s2);
-    h += "<table><tr><th>strategy</th><th>holding peak [N m]</th><th>RMS [N m]</th><th>dynamic [N m]</th><th>needed peak [N m]</th><th>needed RMS [N m]</th><th>speed [rpm]</th><th>motor</th></tr>\n";
+    h += "<table><tr><th>strategy</th><th>holding peak [N m]</th><th>RMS [N m]</th><th>dynamic [N m]</th><th>motor's rotor [N m]</th><th>needed peak [N m]</th><th>needed RMS [N m]</th><th>speed [rpm]</th><th>motor</th></tr>\n";
     for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
-      h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td></tr>\n",
+      h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td></tr>\n",
                        k == c.best ? " class=\"best\"" : "", esc(r.result.strategy.name()), r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(),
-                       r.dynamic_torque_Nm, r.motor.required_peak_Nm, r.motor.required_rms_Nm, r.motor.required_speed_rpm,
+                       r.dynamic_torque_Nm, r.motor.rotor_inertia_published ? fmt::format("{:.4g}", r.motor.rotor_dynamic_Nm) : std::string("not published: left out"),
+                       r.motor.required_peak_Nm, r.motor.required_rms_Nm, r.motor.required_speed_rpm,
                        esc(r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits"));
     }
     h += "</table>\n";

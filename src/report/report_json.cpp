@@ -251,6 +251,8 @@ std::string compareJson(const ReportInputs& in) {
                      {"crank_inertia_kgm2", r.crank_inertia_kgm2},
                      {"dynamic_torque_Nm", r.dynamic_torque_Nm},
                      {"dynamic_torque_model", "decoupled crank inertia (seed Eq. 8) plus added inertia, times the required crank acceleration; the platform's own inertia is not included"},
+                     {"rotor_dynamic_torque_Nm", r.motor.rotor_dynamic_Nm},
+                     {"rotor_inertia_published", r.motor.rotor_inertia_published},
                      {"required_motor_peak_Nm", r.motor.required_peak_Nm},
                      {"required_motor_rms_Nm", r.motor.required_rms_Nm},
                      {"required_motor_speed_rpm", r.motor.required_speed_rpm},
@@ -413,16 +415,19 @@ std::string compareMarkdown(const ReportInputs& in) {
        "(`mechanism.svg`, written by `report`).\n";
   if (c.sized) {
     s += fmt::format("\n## Motor sizing\n\nSafety factor {}, gear ratio {} at efficiency {}, crank speed {:.4g} rad/s and acceleration {:.4g} rad/s^2. "
-                     "Dynamic torque: decoupled crank inertia (seed Eq. 8) plus added inertia, times the acceleration (the platform's inertia is not included).\n\n",
+                     "Dynamic torque: decoupled crank inertia (seed Eq. 8) plus added inertia, times the acceleration (the platform's inertia is not included); "
+                     "the motor's rotor: its catalogue inertia reflected to the crank, times the acceleration, where the entry gives it.\n\n",
                      c.motors.safety_factor, c.motors.gear_ratio, c.motors.gear_efficiency, c.motors.crank_speed_rad_s,
                      c.motors.crank_acceleration_rad_s2);
     s += "### On the holding torque plus the Eq. 8 estimate (for comparison)\n\n";
-    s += "| strategy | holding peak [N m] | RMS [N m] | dynamic [N m] | needed at motor: peak / RMS [N m], speed [rpm] | motor |\n|---|---|---|---|---|---|\n";
+    s += "| strategy | holding peak [N m] | RMS [N m] | dynamic [N m] | motor's rotor [N m] | needed at motor: peak / RMS [N m], speed [rpm] | motor |\n|---|---|---|---|---|---|---|\n";
     for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
-      s += fmt::format("| {} | {:.4g} | {:.4g} | {:.4g} | {:.4g} / {:.4g}, {:.4g} | {} |\n", strategyLabel(c, k),
-                       r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(), r.dynamic_torque_Nm, r.motor.required_peak_Nm,
-                       r.motor.required_rms_Nm, r.motor.required_speed_rpm, r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits");
+      s += fmt::format("| {} | {:.4g} | {:.4g} | {:.4g} | {} | {:.4g} / {:.4g}, {:.4g} | {} |\n", strategyLabel(c, k),
+                       r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(), r.dynamic_torque_Nm,
+                       r.motor.rotor_inertia_published ? fmt::format("{:.4g}", r.motor.rotor_dynamic_Nm) : std::string("not published: left out"),
+                       r.motor.required_peak_Nm, r.motor.required_rms_Nm, r.motor.required_speed_rpm,
+                       r.motor.fits ? motorWithVoltage(r.motor.name, r.motor.voltage_V) : "none fits");
     }
     if (c.cycle_ok) {
       const bool pulley = in.spec->compensation && in.spec->compensation->pulley;

@@ -29,6 +29,8 @@ struct MotorChoice {
   double required_speed_rpm = 0;   // at the motor
   double speed_at_peak_rpm = 0;    // of the chosen motor, on its linear torque-speed line
   double voltage_V = 0;            // the supply voltage of the rating used
+  double rotor_dynamic_Nm = 0;     // at the crank: the motor's reflected rotor inertia times the acceleration (in required_peak_Nm)
+  bool rotor_inertia_published = true;  // the motor's entry gives it; else rotor_dynamic_Nm is 0 and left out
   std::string reason;              // why nothing fits, or what limits the choice
 };
 
