@@ -266,6 +266,29 @@ TEST(ReportFailed, AFailedStrategyShowsNoFiguresAndSaysWhy) {
   EXPECT_EQ(md.find("not sized ()"), std::string::npos) << md;
 }
 
+// Named cycles that stay below the design's required crank acceleration size the motor on the
+// cycles: said beside the motor, with the figure reached, and null when the default cycle (built
+// from the requirement) is used. The seed with a gentle 2 mm, 0.2 Hz heave requires 1500 deg/s^2.
+TEST(ReportCli, NamedCyclesBelowTheRequirementAreSaidToBe) {
+  json d = json::parse(readTextFile(repoPath("designs/seed-6rss.json")));
+  d["motors"]["duty_cycles"] = json::parse(R"([{"name": "heave", "duration_s": 5,
+      "sinusoids": [{"coordinate": "z", "amplitude": 2, "frequency_Hz": 0.2}]}])");
+  const std::string file = writeTemp("cp_seed_gentle_cycle.json", d.dump(2));
+  const CliRun j = run({"compare", file, "--samples", "300", "--parts", "ideal", "--json", "--quiet"});
+  ASSERT_EQ(j.code, 0) << j.err;
+  const json out = json::parse(j.out);
+  ASSERT_TRUE(out["duty_cycle"]["short_of_requirement"].is_string()) << out["duty_cycle"];
+  const std::string words = out["duty_cycle"]["short_of_requirement"];
+  EXPECT_NE(words.find("the duty cycle heave reaches at most crank speed"), std::string::npos) << words;
+  EXPECT_NE(words.find("of the required 26.18"), std::string::npos) << words;  // 1500 deg/s^2
+  const CliRun t = run({"compare", file, "--samples", "300", "--parts", "ideal", "--quiet"});
+  ASSERT_EQ(t.code, 0) << t.err;
+  EXPECT_NE(t.out.find("Below the requirement: the duty cycle heave reaches at most"), std::string::npos) << t.out;
+  const CliRun dflt = run({"compare", repoPath("designs/seed-6rss.json"), "--samples", "300", "--parts", "ideal", "--json", "--quiet"});
+  ASSERT_EQ(dflt.code, 0) << dflt.err;
+  EXPECT_TRUE(json::parse(dflt.out)["duty_cycle"]["short_of_requirement"].is_null());
+}
+
 // A motor whose catalogue entry gives no rotor inertia is sized without its rotor's acceleration
 // torque, and the sizing says so next to it; one that gives it (a direct drive, ratio 1) has it in:
 // reflected J times the design's gear ratio squared, and a higher need at the motor.

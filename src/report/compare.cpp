@@ -434,6 +434,7 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     cmp.cycle_steps = static_cast<long long>(cycle.states.size());
     cmp.cycle_notes = cycle.notes;
     cmp.cycle_left_out = cycle.left_out;
+    cmp.cycle_short_of_requirement = cycle.short_of_requirement;
   }
   if (cmp.sized && std::any_of(buildable.begin(), buildable.end(), [](const BuildableChoice& b) { return b.evaluated; }))
     cmp.cycle_notes.push_back("with catalogue parts the motors are sized on the highest of the ideal, the buildable and the buildable at its parts' "
@@ -669,6 +670,7 @@ std::string cycleDescription(const Comparison& c) {
 std::string cycleLeftOutText(const Comparison& c, const std::string& end) {
   std::string s;
   for (const std::string& m : c.cycle_left_out) s += "Left out of the motor sizing, since the machine cannot make it: " + m + end;
+  if (!c.cycle_short_of_requirement.empty()) s += "Below the requirement: " + c.cycle_short_of_requirement + end;
   return s;
 }
 

@@ -90,6 +90,26 @@ DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec,
     for (std::size_t k = 0; k < tr.segment_names.size(); ++k) tr.name += (k ? ", " : "") + tr.segment_names[k];
   }
   tr.ok = true;
+  // Named cycles replace the default one built from the design's required crank speed and
+  // acceleration: when they stay below either, the motor is not sized on the requirement, and
+  // that is said next to it (the default cycle reaches both by construction).
+  if (!is_default && spec.motors) {
+    double w = 0, a = 0;
+    for (std::size_t k = 0; k < tr.states.size(); ++k) {
+      w = std::max(w, tr.omega_rad_s[k].cwiseAbs().maxCoeff());
+      a = std::max(a, tr.alpha_rad_s2[k].cwiseAbs().maxCoeff());
+    }
+    const MotorsSpec& ms = *spec.motors;
+    std::string short_of;
+    if (ms.crank_speed_rad_s > 0 && w < ms.crank_speed_rad_s * (1 - 1e-3))
+      short_of = fmt::format("crank speed {:.4g} rad/s of the required {:.4g}", w, ms.crank_speed_rad_s);
+    if (ms.crank_acceleration_rad_s2 > 0 && a < ms.crank_acceleration_rad_s2 * (1 - 1e-3))
+      short_of += fmt::format("{}crank acceleration {:.4g} rad/s^2 of the required {:.4g}", short_of.empty() ? "" : " and ", a, ms.crank_acceleration_rad_s2);
+    if (!short_of.empty())
+      tr.short_of_requirement = "the " + tr.name + " reach" + (tr.segment_names.size() == 1 ? "es" : "") + " at most " + short_of +
+                                " (motors.required_crank_speed, required_crank_acceleration): the motor is sized on the cycles, not on the "
+                                "requirement; add a cycle that reaches it, or leave motors.duty_cycles out to size on the default cycle, which does";
+  }
   return tr;
 }
 

@@ -407,7 +407,7 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
          (best.duty.fits ? esc(motorWithVoltage(best.duty.name, best.duty.voltage_V)) + " <span class=\"note\">(on the " + esc(c.cycle_name) + ": " + esc(motionRaiseWords(best.duty)) + fmt::format("; {:.3g} N m peak and {:.3g} N m RMS at the motor, {:.0f} % of its peak envelope)</span>",
                                                            best.duty.required_motor_peak_Nm, best.duty.required_motor_rms_Nm, 100 * best.duty.peak_use)
                          : "no catalogue motor fits the " + esc(c.cycle_name) + " &mdash; " + esc(best.duty.note)) +
-         "</div>" + (c.cycle_left_out.empty() ? std::string() : "<div class=\"warn\">" + esc(cycleLeftOutText(c, " ")) + "</div>");
+         "</div>" + (c.cycle_left_out.empty() && c.cycle_short_of_requirement.empty() ? std::string() : "<div class=\"warn\">" + esc(cycleLeftOutText(c, " ")) + "</div>");
   else if (c.sized)
     h += "<div class=\"big\">Motor: " +
          (best.motor.fits ? esc(motorWithVoltage(best.motor.name, best.motor.voltage_V)) + fmt::format(" <span class=\"note\">(needs {:.3g} N m peak, {:.3g} N m continuous, {:.3g} rpm at the motor)</span>",

@@ -309,7 +309,8 @@ std::string compareJson(const ReportInputs& in) {
                        {"steps", c.cycle_steps},
                        {"message", c.cycle_message},
                        {"notes", c.cycle_notes},
-                       {"left_out", c.cycle_left_out}};
+                       {"left_out", c.cycle_left_out},
+                       {"short_of_requirement", c.cycle_short_of_requirement.empty() ? OJson(nullptr) : OJson(c.cycle_short_of_requirement)}};
   }
   OJson md;
   md["samples"] = c.models.samples;

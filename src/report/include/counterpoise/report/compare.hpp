@@ -93,6 +93,7 @@ struct Comparison {
   long long cycle_steps = 0;
   std::vector<std::string> cycle_notes;
   std::vector<std::string> cycle_left_out;  // named cycles left out of the sizing: unreachable, in words
+  std::string cycle_short_of_requirement;   // the named cycles stay below the required crank speed or acceleration, in words
   // Envelopes of the motors the duty cycle chose (for the torque-speed chart), at the motor shaft.
   struct Envelope {
     std::string name;

@@ -30,6 +30,7 @@ struct DutyCycleTrace {
   std::vector<std::vector<Vec6>> gravity_Nm;  // [load][step]: the static gravity torque alone
   std::vector<std::string> notes;          // what the dynamics assume or leave out
   std::vector<std::string> left_out;       // named cycles the machine cannot make (unreachable), each in words; not sized on
+  std::string short_of_requirement;        // named cycles that stay below the design's required crank speed or acceleration, in words
   std::size_t segments() const { return segment_start.size(); }
   std::size_t segmentEnd(std::size_t s) const { return s + 1 < segment_start.size() ? segment_start[s + 1] : states.size(); }
 };
