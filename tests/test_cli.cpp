@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "counterpoise/compensation/compensation.hpp"
 #include "counterpoise/cli/cli.hpp"
 #include "counterpoise/design/interrupt.hpp"
 #include "cli_run.hpp"
@@ -71,6 +72,23 @@ TEST(Cli, PoseIsAnOffsetInTheDesignsUnits) {
   ASSERT_EQ(b.code, 0) << b.err;
   const auto ta = legTorques(json::parse(a.out)), tb = legTorques(json::parse(b.out));
   for (int i = 0; i < 6; ++i) EXPECT_NEAR(ta[i], tb[i], 1e-6 * std::abs(ta[i]));  // to_string keeps 6 decimals
+}
+
+// --pose reads decimal numbers only, as a trajectory file does: "0x1" is a typo, not 1; and a
+// strategy with an empty element ("torsion+") is one too, not "torsion".
+TEST(Cli, HexadecimalPosesAndEmptyStrategyElementsAreRefused) {
+  for (const char* pose : {"0x1,0,0,0,0,0", "1,0,0,0,0,inf", "1e1,0,0,0,0,0x0"}) {
+    const CliRun r = run({"torque", repoPath("designs/seed-6rss.json"), "--pose", pose});
+    EXPECT_EQ(r.code, 2) << pose;
+    EXPECT_NE(r.err.find("--pose: expected six comma-separated numbers"), std::string::npos) << r.err;
+  }
+  EXPECT_EQ(run({"torque", repoPath("designs/seed-6rss.json"), "--pose", "1e1,-0.5,+2,0,0,0"}).code, 0);
+  for (const char* strategy : {"torsion+", "+torsion", "torsion++central"}) {
+    Strategy s;
+    std::string err;
+    EXPECT_FALSE(parseStrategy(strategy, s, err)) << strategy;
+    EXPECT_NE(err.find("has an empty element"), std::string::npos) << err;
+  }
 }
 
 TEST(Cli, UnreachablePoseExitsThreeNamingLegAndReason) {

@@ -284,6 +284,14 @@ TEST(DesignFile, MissingUnitsRangeValuesAndPlausibilityAreStated) {
   ASSERT_EQ(w.warnings.size(), 2u);
   EXPECT_NE(w.warnings[0].find("the base pivots' distance from the base axis is 0.075 mm, below 1 mm"), std::string::npos) << w.warnings[0];
   EXPECT_NE(w.warnings[1].find("payload unloaded is 2000 kg, above 1 t"), std::string::npos) << w.warnings[1];
+  // Gravity in mm/s^2 (the seed listing's own convention), in a key that is m/s^2 whatever the units.
+  json g = seedJson();
+  g["gravity_mps2"] = json::array({0, 0, -9810});
+  const DesignSpec gw = parseDesignText(g.dump(), "g.json");
+  ASSERT_EQ(gw.warnings.size(), 1u);
+  EXPECT_EQ(gw.warnings[0].rfind("gravity_mps2 has magnitude 9810 m/s^2, 1e+03 times Earth's 9.81", 0), 0u) << gw.warnings[0];
+  g["gravity_mps2"] = json::array({0, 0, -1.62});  // the Moon: plausible, no warning
+  EXPECT_TRUE(parseDesignText(g.dump(), "g.json").warnings.empty());
   json big = json::parse(readTextFile(test::repoPath("tests/data/seed-6rss-si.json")));
   big["crank"]["length"] = 20;
   big["crank"]["com_distance"] = 10;

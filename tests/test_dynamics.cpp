@@ -269,6 +269,10 @@ TEST(Trajectory, BadFilesNameTheLine) {
   ASSERT_EQ(t.t_s.size(), 4u);
   EXPECT_DOUBLE_EQ(t.q[0][1], 2e-3);
   EXPECT_DOUBLE_EQ(t.q[3][1], 10 * M_PI / 180);
+  // A UTF-8 byte-order mark before the header (a spreadsheet's export) reads the same.
+  const TrajectoryTable b = readTrajectoryCsv(writeCsv("bom.csv", "\xEF\xBB\xBF" + head + "0,1,0,0,0,0,0\n0.1,2,0,0,10,0,0\n0.2,3,0,0,0,0,0\n0.3,4,0,0,0,0,0\n"), mm);
+  ASSERT_EQ(b.t_s.size(), 4u);
+  EXPECT_EQ(b.q[3][1], t.q[3][1]);
 }
 
 TEST(Trajectory, DefaultDutyCycleRunsAtTheRequiredCrankSpeedOrAcceleration) {

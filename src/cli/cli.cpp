@@ -124,8 +124,9 @@ int runCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   dy->add_option("design", dynamics.design_path, "Design file (JSON)")->required();
   auto* dt = dy->add_option("--trajectory", dynamics.trajectory, "CSV t_s,x,y,z,roll,pitch,yaw: offsets from home in the design's units (default: the design's first duty cycle, or the default one)");
   dy->add_option("--duty-cycle", dynamics.duty_cycle, "A duty cycle the design names (motors.duty_cycles), or \"default\"")->excludes(dt);
-  dy->add_option("--strategy", dynamics.strategy, "Optimise this compensation strategy first and apply it (default: the design's installed compensation, if any)");
-  dy->add_option("--parts", dynamics.parts, "With --strategy: catalogue (the buildable design, catalogue parts with the mounting re-optimised, as optimise writes it; default) or ideal (the ideal optimum)");
+  auto* dys = dy->add_option("--strategy", dynamics.strategy, "Optimise this compensation strategy first and apply it (default: the design's installed compensation, if any)");
+  dy->add_option("--parts", dynamics.parts, "With --strategy: catalogue (the buildable design, catalogue parts with the mounting re-optimised, as optimise writes it; default) or ideal (the ideal optimum)")
+      ->needs(dys);
   dy->add_option("--payload", dynamics.payload, "One payload case (default: the case with the highest peak)");
   dy->add_option("--rate", dynamics.rate_Hz, "Time steps per second (default 1000)");
   dy->add_option("--out", dynamics.out_dir, "Write DIR/dynamics.csv (every step, every motor)");

@@ -17,6 +17,8 @@ bool parsePoseOffset(const std::string& text, double out[6]) {
   while (std::getline(ss, item, ',')) {
     if (n >= 6) return false;
     std::size_t used = 0;
+    // Decimal only, as in a trajectory file: stod would also read hexadecimal ("0x10" as 16).
+    if (item.find_first_not_of("0123456789+-.eE \t") != std::string::npos) return false;
     try {
       out[n] = std::stod(item, &used);
     } catch (...) {

@@ -76,6 +76,11 @@ bool parseStrategy(const std::string& text, Strategy& out, std::string& error) {
   std::stringstream ss(text);
   std::string item;
   bool any = false;
+  // An empty element ("torsion+", "+torsion", "torsion++central") is a typo, not a shorter strategy.
+  if (!text.empty() && (text.front() == '+' || text.back() == '+' || text.find("++") != std::string::npos)) {
+    error = "\"" + text + "\" has an empty element: join elements with one '+', as in torsion+central";
+    return false;
+  }
   while (std::getline(ss, item, '+')) {
     int found = -1;
     for (int k = 0; k < kElementKinds; ++k)

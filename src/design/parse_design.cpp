@@ -643,6 +643,12 @@ void addPlausibilityWarnings(DesignSpec& d) {
   auto mass = [&](const std::string& what, double kg) {
     if (kg > 1000) d.warnings.push_back(fmt::format("{} is {:.4g} kg, above 1 t", what, kg));
   };
+  // Gravity is in m/s^2 whatever the units block: 9810 is mm/s^2 typed in (torques 1000 x too high).
+  const double g = d.gravity_B.norm();
+  if (g > 100 || g < 0.1)
+    d.warnings.push_back(fmt::format("gravity_mps2 has magnitude {:.4g} m/s^2, {:.3g} times Earth's 9.81: it is in m/s^2 whatever the units block "
+                                     "(9810 is mm/s^2), and every torque scales with it",
+                                     g, g / 9.81));
   length("crank.length", d.crank.length_m);
   for (int i = 0; i < kLegs; ++i) {
     if (i == 0 || d.rod.length_m[static_cast<std::size_t>(i)] != d.rod.length_m[0])

@@ -44,6 +44,8 @@ TrajectoryTable readTrajectoryCsv(const std::string& path, const Units& units) {
   std::string previous_t;
   while (std::getline(in, line)) {
     ++n;
+    // A UTF-8 byte-order mark, as spreadsheet programs write it, is not part of the header.
+    if (n == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     const std::string where = "line " + std::to_string(n);
     if (line.find_first_not_of(" \t\r") == std::string::npos || line[line.find_first_not_of(" \t")] == '#') continue;
     const std::vector<std::string> cells = splitCsv(line);
