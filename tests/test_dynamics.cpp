@@ -290,6 +290,11 @@ TEST(Trajectory, DefaultDutyCycleRunsAtTheRequiredCrankSpeedOrAcceleration) {
   EXPECT_LE(w, w_req * 1.001);
   EXPECT_LE(a, a_req * 1.001);
   EXPECT_TRUE(w > 0.99 * w_req || a > 0.99 * a_req) << "w " << w << " a " << a;
+  // The seed's z move cannot reach the -35 mm limit: the note says how far it runs, of what.
+  bool said = false;
+  for (const std::string& n : cycle.notes())
+    said = said || (n.rfind("the default cycle's z move stops short of the workspace limit", 0) == 0 && n.find("of the limits' -35 to 30 mm") != std::string::npos);
+  EXPECT_TRUE(said);
 }
 
 // A payload's own inertia I (about its centre of mass, in P) changes the motors' power by exactly

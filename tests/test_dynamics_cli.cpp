@@ -168,6 +168,14 @@ TEST(DynamicsCli, BadTrajectoryExitsTwoNamingTheLineAndAnUnreachableOneExitsThre
   EXPECT_NE(far.err.find("motion unreachable at t = "), std::string::npos) << far.err;
   EXPECT_NE(far.err.find(" s: leg "), std::string::npos) << far.err;
   EXPECT_EQ(far.err.find("leg ", far.err.find("leg ") + 1), std::string::npos) << "the leg is named once: " << far.err;
+  // --json names the reason as torque --json does.
+  const test::CliRun farj = run({"dynamics", kSeed, "--trajectory", writeCsv("far.csv", text), "--json"});
+  EXPECT_EQ(farj.code, 3);
+  const nlohmann::json fj = nlohmann::json::parse(farj.out);
+  EXPECT_FALSE(fj["reachable"].get<bool>());
+  const std::string reason = fj["unreachable"]["reason"];
+  EXPECT_TRUE(reason == "rod_cannot_reach" || reason == "crank_limit" || reason == "crank_joint_cone" || reason == "platform_joint_cone") << reason;
+  EXPECT_NE(far.err.find(fj["unreachable"]["message"].get<std::string>()), std::string::npos) << far.err;
   const test::CliRun rate = run({"dynamics", kSeed, "--rate", "0"});
   EXPECT_EQ(rate.code, 2);
   // A coarse rate runs, with a warning that it can read low; 100 Hz and above, none.

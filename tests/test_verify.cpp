@@ -103,8 +103,11 @@ TEST(VerifyCli, AMotionThatBecomesUnreachableNamesTheLegAndKeepsItsFiguresConsis
   const json j = json::parse(r.out);
   EXPECT_FALSE(j["pass"].get<bool>());
   const std::string e = j["error"];
-  EXPECT_EQ(e.rfind("the motion is unreachable at t = ", 0), 0u) << e;
+  EXPECT_EQ(e.rfind("motion unreachable at t = ", 0), 0u) << e;
   EXPECT_NE(e.find(" s: leg "), std::string::npos) << e;
+  // On stderr as `dynamics` words it: after the file's name, no "error:" prefix.
+  EXPECT_EQ(r.err.find("error:"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("seed-6rss.json: motion unreachable at t = "), std::string::npos) << r.err;
   EXPECT_GT(j["steps"].get<long>(), 100);
   const double rms = j["rms_relative_torque_difference"], peak = j["peak_relative_torque_difference"];
   EXPECT_GT(rms, 0.0);

@@ -210,6 +210,7 @@ int runDynamics(const DynamicsCliOptions& o, std::ostream& out, std::ostream& er
           j["design"] = platform.name;
           j["reachable"] = false;
           j["unreachable"] = {{"t_s", t}, {"leg", status.singular ? nlohmann::ordered_json(nullptr) : nlohmann::ordered_json(status.ik.leg + 1)},
+                              {"reason", status.singular ? "near_singular" : toString(status.ik.reason)},
                               {"message", why}};
           out << j.dump(2) << "\n";
         }

@@ -113,8 +113,10 @@ int runVerifyMotion(const VerifyOptions& o, std::ostream& out, std::ostream& err
     out << j.dump(2) << "\n";
   }
   if (!r.error.empty()) {
-    err << "error: " << o.design_path << ": " << r.error << "\n";
-    return r.error.find("unreachable") != std::string::npos ? kExitUnreachable : kExitVerifyFailed;
+    // An unreachable motion is worded and prefixed as `dynamics` words it (exit 3, no "error:").
+    const bool unreachable = r.error.rfind("motion unreachable", 0) == 0;
+    err << (unreachable ? "" : "error: ") << o.design_path << ": " << r.error << "\n";
+    return unreachable ? kExitUnreachable : kExitVerifyFailed;
   }
   if (!o.json) {
     out << fmt::format("counterpoise verify: {} along {} ({:.4g} s, {} steps of MuJoCo {}), payload \"{}\"\n", platform.name,

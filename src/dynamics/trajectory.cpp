@@ -1,5 +1,7 @@
 #include "counterpoise/dynamics/trajectory.hpp"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -173,8 +175,15 @@ DefaultDutyCycle::DefaultDutyCycle(const Platform& platform, const DesignSpec& s
     const Range& r = box[static_cast<std::size_t>(k)];
     hi_[static_cast<std::size_t>(k)] = reachableExtent(platform, k, std::max(0.0, r.hi));
     lo_[static_cast<std::size_t>(k)] = reachableExtent(platform, k, std::min(0.0, r.lo));
-    if (hi_[static_cast<std::size_t>(k)] != std::max(0.0, r.hi) || lo_[static_cast<std::size_t>(k)] != std::min(0.0, r.lo))
-      notes_.push_back(std::string("the default cycle's ") + kCoordinate[k] + " move stops short of the workspace limit, where a pose along that axis is unreachable");
+    if (hi_[static_cast<std::size_t>(k)] != std::max(0.0, r.hi) || lo_[static_cast<std::size_t>(k)] != std::min(0.0, r.lo)) {
+      // How far it goes, in the design's units, against the limits.
+      const double u = k < 3 ? spec.units.length_m : spec.units.angle_rad;
+      const std::string& un = k < 3 ? spec.units.length_name : spec.units.angle_name;
+      notes_.push_back(fmt::format("the default cycle's {} move stops short of the workspace limit, where a pose along that axis is unreachable: it "
+                                   "runs from {:.4g} to {:.4g} {} of the limits' {:.4g} to {:.4g} {}",
+                                   kCoordinate[k], lo_[static_cast<std::size_t>(k)] / u, hi_[static_cast<std::size_t>(k)] / u, un,
+                                   std::min(0.0, r.lo) / u, std::max(0.0, r.hi) / u, un));
+    }
   }
   // Peak crank speed and acceleration at T = 1 s per half move, then time scaling.
   for (int k = 0; k < 6; ++k) {

@@ -333,7 +333,7 @@ MotionVerify verifyMotion(const Platform& pm, const DynamicsModel& dm, const Mot
   mv.duration_s = motion.duration_s();
   // Where and why a step is unreachable, in the words `dynamics` uses.
   const auto unreachable = [&](const DynamicsStatus& st, double t) {
-    return fmt::format("the motion is unreachable at t = {:.6g} s: {}", t,
+    return fmt::format("motion unreachable at t = {:.6g} s: {}", t,
                        st.singular ? std::string("the pose is within the singularity margin") : st.ik.message(pm));
   };
   DynamicsData d0;
