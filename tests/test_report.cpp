@@ -235,7 +235,7 @@ TEST(ReportParts, APairWhoseCounterweightDoesNothingIsNotAPartToMake) {
 
 // A strategy whose optimisation fails has no figures: every table says "failed" where its numbers
 // would be (not 0), its parts and sizing give the termination and why, and it is not "none fits"
-// (issue 15 item 4). One exchange round makes the seed's nonconvex strategies fail for real.
+// (issue 15 item 4). One exchange round makes some of the seed's strategies fail for real.
 TEST(ReportFailed, AFailedStrategyShowsNoFiguresAndSaysWhy) {
   const DesignSpec spec = loadDesignFile(repoPath("designs/seed-6rss.json"));
   const Platform m = buildPlatform(spec);
@@ -264,6 +264,24 @@ TEST(ReportFailed, AFailedStrategyShowsNoFiguresAndSaysWhy) {
   }
   EXPECT_GE(failed, 1);
   EXPECT_EQ(md.find("not sized ()"), std::string::npos) << md;
+  // A combination whose own solve fails still has a design when a subset's optimum is one of it
+  // (its other elements can be left out): that optimum, with the failure said, never "failed".
+  int kept = 0;
+  for (const StrategyRun& r : c.runs) {
+    if (r.result.summary.message.rfind("its own solve failed (", 0) != 0) continue;
+    ++kept;
+    EXPECT_TRUE(r.result.summary.IsSolutionUsable()) << r.result.strategy.name();
+    ASSERT_FALSE(r.result.same_as.empty()) << r.result.strategy.name();
+    const StrategyRun* sub = nullptr;
+    for (const StrategyRun& q : c.runs)
+      if (q.result.strategy.name() == r.result.same_as) sub = &q;
+    ASSERT_NE(sub, nullptr) << r.result.same_as;
+    EXPECT_EQ(r.result.peak_worst_case_Nm, sub->result.peak_worst_case_Nm) << r.result.strategy.name();
+    EXPECT_NE(r.result.summary.message.find("the optimum of " + r.result.same_as + ", a design of this strategy with the other elements left out, is kept"),
+              std::string::npos)
+        << r.result.summary.message;
+  }
+  EXPECT_GE(kept, 1);
 }
 
 // Named cycles that stay below the design's required crank acceleration size the motor on the

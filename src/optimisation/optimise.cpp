@@ -550,13 +550,64 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
     r.seconds = since(t_start);
     res.summary.history.push_back(r);
   };
+  // The end of every run, a failed one too (a combination whose exchange fails still has its
+  // subsets' optima): never worse than a subset, the uncompensated figures, the time.
+  auto finish = [&](bool failed) {
+    // Never worse than a subset: when a subset's worst case is lower, that is the answer, provided
+    // the elements it lacks can be left out (their least strength is zero). When the design forces
+    // some strength on them, the subset's optimum is not a design of this strategy.
+    // Not with a parts design: the subsets are the ideal design's optima, not designs with these parts.
+    for (const OptimiseResult& s : subsets) {
+      if (parts_spec) break;
+      if (!s.summary.IsSolutionUsable()) continue;
+      if (res.summary.IsSolutionUsable() && res.peak_worst_case_Nm <= s.peak_worst_case_Nm * (1 + 1e-6)) continue;
+      const CompensationParams embedded = w.layout.clamp(embed(s.params, w.model));
+      const std::vector<ElementKind> idle = elementsDoingNothing(w.layout, embedded);
+      bool removable = true;
+      for (int k = 0; k < kElementKinds; ++k) {
+        const ElementKind kind = static_cast<ElementKind>(k);
+        if (strategy.has(kind) && !s.strategy.has(kind) && std::find(idle.begin(), idle.end(), kind) == idle.end()) removable = false;
+      }
+      if (!removable) {
+        if (res.summary.IsSolutionUsable() && res.summary.message.empty())
+          res.summary.message = "worse than " + s.strategy.name() +
+                                " alone, which this design cannot become: the bounds give the other elements a least strength above zero";
+        continue;
+      }
+      const std::string keep_status = res.summary.solver_status;
+      const std::string own = res.summary.IsSolutionUsable() ? std::string()
+                                                             : std::string("its own solve failed (") + toString(res.summary.termination) +
+                                                                   (res.summary.message.empty() ? "" : ": " + res.summary.message) + ")";
+      std::vector<RoundRecord> hist = res.summary.history;
+      const Strategy mine = strategy;
+      res = s;
+      res.strategy = mine;
+      res.params = embedded;
+      res.parameters = w.layout.describe(res.params);
+      res.not_needed = idle;
+      res.same_as = s.same_as.empty() ? s.strategy.name() : s.same_as;
+      res.summary.history = hist;
+      res.summary.solver_status = keep_status;
+      res.summary.message = own.empty() ? "no better than " + res.same_as + ": its optimum is kept and the other elements are not needed"
+                                        : own + ": the optimum of " + res.same_as + ", a design of this strategy with the other elements left out, is kept";
+    }
+    if (strategy.none()) {
+      res.peak_uncompensated_training_Nm = res.peak_training_Nm;
+      res.peak_uncompensated_worst_case_Nm = res.peak_worst_case_Nm;
+    } else {
+      res.peak_uncompensated_training_Nm = ctx.uncompensated().peak_training_Nm;
+      res.peak_uncompensated_worst_case_Nm = ctx.uncompensated().peak_worst_case_Nm;
+    }
+    res.seconds = since(t_start);
+    if (!parts_spec && (!failed || res.summary.IsSolutionUsable())) ctx.remember(res);
+    return res;
+  };
   auto fail = [&](Termination t, const std::string& why, const std::string& status) {
     res.summary.termination = t;
     res.summary.message = why;
     res.summary.solver_status = status;
     res.params = w.layout.unpack(x.data());
-    res.seconds = since(t_start);
-    return res;
+    return finish(true);
   };
   // One solve from the current x on the current working set.
   std::vector<std::vector<double>> resolve_starts;  // stage 1's converged starts and x
@@ -1055,50 +1106,7 @@ OptimiseResult optimiseStrategy(OptimiseContext& ctx, const Strategy& strategy, 
     }
   if (!opt.search) res.peak_worst_case_Nm = res.peak_training_Nm;
 
-  // Never worse than a subset: when a subset's worst case is lower, that is the answer, provided
-  // the elements it lacks can be left out (their least strength is zero). When the design forces
-  // some strength on them, the subset's optimum is not a design of this strategy.
-  // Not with a parts design: the subsets are the ideal design's optima, not designs with these parts.
-  for (const OptimiseResult& s : subsets) {
-    if (parts_spec) break;
-    if (!s.summary.IsSolutionUsable()) continue;
-    if (res.summary.IsSolutionUsable() && res.peak_worst_case_Nm <= s.peak_worst_case_Nm * (1 + 1e-6)) continue;
-    const CompensationParams embedded = w.layout.clamp(embed(s.params, w.model));
-    const std::vector<ElementKind> idle = elementsDoingNothing(w.layout, embedded);
-    bool removable = true;
-    for (int k = 0; k < kElementKinds; ++k) {
-      const ElementKind kind = static_cast<ElementKind>(k);
-      if (strategy.has(kind) && !s.strategy.has(kind) && std::find(idle.begin(), idle.end(), kind) == idle.end()) removable = false;
-    }
-    if (!removable) {
-      if (res.summary.IsSolutionUsable() && res.summary.message.empty())
-        res.summary.message = "worse than " + s.strategy.name() +
-                              " alone, which this design cannot become: the bounds give the other elements a least strength above zero";
-      continue;
-    }
-    const std::string keep_status = res.summary.solver_status;
-    std::vector<RoundRecord> hist = res.summary.history;
-    const Strategy mine = strategy;
-    res = s;
-    res.strategy = mine;
-    res.params = embedded;
-    res.parameters = w.layout.describe(res.params);
-    res.not_needed = idle;
-    res.same_as = s.same_as.empty() ? s.strategy.name() : s.same_as;
-    res.summary.history = hist;
-    res.summary.solver_status = keep_status;
-    res.summary.message = "no better than " + res.same_as + ": its optimum is kept and the other elements are not needed";
-  }
-  if (strategy.none()) {
-    res.peak_uncompensated_training_Nm = res.peak_training_Nm;
-    res.peak_uncompensated_worst_case_Nm = res.peak_worst_case_Nm;
-  } else {
-    res.peak_uncompensated_training_Nm = ctx.uncompensated().peak_training_Nm;
-    res.peak_uncompensated_worst_case_Nm = ctx.uncompensated().peak_worst_case_Nm;
-  }
-  res.seconds = since(t_start);
-  if (!parts_spec) ctx.remember(res);
-  return res;
+  return finish(false);
 }
 
 }  // namespace counterpoise
