@@ -388,6 +388,36 @@ TEST(ReportParts, TheStrategysPartsListIsOfItsBuildableDesign) {
     }
   }
   EXPECT_GE(checked, 6);
+  // The spring ranges beside the parts are the bought spring's too: on the camera rig (best:
+  // extension, a catalogue spring), report.json's force range is bom.csv's.
+  std::ifstream in(repoPath("reports/camera-positioner/report.json"));
+  const json j = json::parse(in);
+  const std::string best = j["best_strategy"];
+  for (const json& s : j["strategies"]) {
+    if (s["strategy"] != best) continue;
+    ASSERT_TRUE(s["buildable"]["evaluated"].get<bool>());
+    const json& e = s["springs"]["extension_spring"];
+    std::ifstream bom(repoPath("reports/camera-positioner/bom.csv"));
+    std::string line;
+    bool found = false;
+    while (std::getline(bom, line)) {
+      if (line.rfind("extension_spring,", 0) != 0) continue;
+      std::vector<std::string> cells;  // CSV with quoted cells
+      std::string cell;
+      bool quoted = false;
+      for (char ch : line) {
+        if (ch == '"') quoted = !quoted;
+        else if (ch == ',' && !quoted) cells.push_back(cell), cell.clear();
+        else cell += ch;
+      }
+      cells.push_back(cell);
+      ASSERT_GE(cells.size(), 7u);
+      EXPECT_NEAR(std::stod(cells[5]), e["force_min_N"].get<double>(), 1e-12 * std::stod(cells[6]));
+      EXPECT_NEAR(std::stod(cells[6]), e["force_max_N"].get<double>(), 1e-12 * std::stod(cells[6]));
+      found = true;
+    }
+    EXPECT_TRUE(found);
+  }
 }
 
 TEST(ReportRecommendation, TheSimplestBuildableStrategyWithinThreePercentOfTheLowestIsRecommended) {

@@ -240,7 +240,8 @@ void fillRun(StrategyRun& run, const Platform& m, const DesignSpec& spec, const 
     run.duty.note = why;
     return;
   }
-  const CompensationParams& p = run.result.params;
+  // The design bought (the buildable one where there is one): its RMS, spring ranges and parts.
+  const CompensationParams& p = boughtResult(run).params;
   PoseData d;
   double ss = 0;
   Vec6 ssm = Vec6::Zero();
@@ -467,7 +468,9 @@ Comparison compareStrategies(const Platform& m, const DesignSpec& spec, const Wo
     if (!eligible(ra) || figure(ra) > lowest * (1 + kSimplerMargin)) continue;
     const bool b_near = eligible(rb) && figure(rb) <= lowest * (1 + kSimplerMargin);
     const bool fewer = a.parameters.size() < b.parameters.size(), same = a.parameters.size() == b.parameters.size();
-    const bool lighter = a.added_mass_kg < b.added_mass_kg, same_mass = a.added_mass_kg == b.added_mass_kg;
+    // The mass of the design bought, as the tables show it.
+    const double ma = boughtResult(ra).added_mass_kg, mb = boughtResult(rb).added_mass_kg;
+    const bool lighter = ma < mb, same_mass = ma == mb;
     if (!b_near || fewer || (same && (lighter || (same_mass && figure(ra) < figure(rb))))) best = k;
   }
   cmp.best = best;
@@ -570,6 +573,12 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
     if (l.rfind("counterweight", 0) == 0)
       for (std::size_t k = 0; k < q.counterweight.size(); ++k) {
         const CounterweightParams& w = q.counterweight[k];
+        // A set that does nothing is no part (partsList's rule).
+        if (spec.compensation && spec.compensation->counterweight &&
+            w.mass_kg <= 1e-9 * std::max(std::abs(spec.compensation->counterweight->bounds.mass_kg.hi), 1e-300)) {
+          line += fmt::format("{}none ({})", k ? ", " : ": ", q.counterweight.size() > 1 ? legsOfSet(static_cast<int>(k), static_cast<int>(q.counterweight.size())) + " not needed" : "not needed");
+          continue;
+        }
         line += fmt::format("{}{:.4g} g at {:.4g} {}, {:.4g} {} from the crank{}", k ? ", " : ": ", 1e3 * w.mass_kg, w.arm_radius_m / L, Ln,
                             w.angle_offset_rad / A, spec.units.angle_name,
                             q.counterweight.size() > 1 ? " (" + legsOfSet(static_cast<int>(k), static_cast<int>(q.counterweight.size())) + ")" : "");

@@ -100,15 +100,20 @@ DutyCycleTrace traceDutyCycles(const Platform& platform, const DesignSpec& spec,
       a = std::max(a, tr.alpha_rad_s2[k].cwiseAbs().maxCoeff());
     }
     const MotorsSpec& ms = *spec.motors;
+    // The default cycle reaches the one of the two that binds (trajectory.cpp): the named cycles
+    // fall short of it only when they stay below every requirement given.
+    const bool w_given = ms.crank_speed_rad_s > 0, a_given = ms.crank_acceleration_rad_s2 > 0;
+    const bool w_short = !w_given || w < ms.crank_speed_rad_s * (1 - 1e-3), a_short = !a_given || a < ms.crank_acceleration_rad_s2 * (1 - 1e-3);
     std::string short_of;
-    if (ms.crank_speed_rad_s > 0 && w < ms.crank_speed_rad_s * (1 - 1e-3))
-      short_of = fmt::format("crank speed {:.4g} rad/s of the required {:.4g}", w, ms.crank_speed_rad_s);
-    if (ms.crank_acceleration_rad_s2 > 0 && a < ms.crank_acceleration_rad_s2 * (1 - 1e-3))
-      short_of += fmt::format("{}crank acceleration {:.4g} rad/s^2 of the required {:.4g}", short_of.empty() ? "" : " and ", a, ms.crank_acceleration_rad_s2);
+    if ((w_given || a_given) && w_short && a_short) {
+      if (w_given) short_of = fmt::format("crank speed {:.4g} rad/s of the required {:.4g}", w, ms.crank_speed_rad_s);
+      if (a_given)
+        short_of += fmt::format("{}crank acceleration {:.4g} rad/s^2 of the required {:.4g}", short_of.empty() ? "" : " and ", a, ms.crank_acceleration_rad_s2);
+    }
     if (!short_of.empty())
       tr.short_of_requirement = "the " + tr.name + " reach" + (tr.segment_names.size() == 1 ? "es" : "") + " at most " + short_of +
                                 " (motors.required_crank_speed, required_crank_acceleration): the motor is sized on the cycles, not on the "
-                                "requirement; add a cycle that reaches it, or leave motors.duty_cycles out to size on the default cycle, which does";
+                                "requirement; add a cycle that reaches it, or leave motors.duty_cycles out to size on the default cycle, which reaches the one that binds";
   }
   return tr;
 }

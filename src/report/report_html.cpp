@@ -336,7 +336,7 @@ std::string reportHtml(const ReportInputs& in) {
   const WorkspaceSamples& w = *in.samples;
   const StrategyRun& best = c.runs[static_cast<std::size_t>(c.best)];
   const CompensationModel model(m, spec, best.result.strategy);
-  const CompensationParams& x = best.result.params;
+  const CompensationParams& x = boughtResult(best).params;  // the parts fitted: the buildable design where there is one
   const bool compensated = best.result.summary.IsSolutionUsable() && !best.result.strategy.none();
 
   // Per-sample peak |motor torque| with and without the best strategy.
@@ -486,6 +486,10 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
     h += "<table><tr><th>strategy</th><th>holding peak [N m]</th><th>RMS [N m]</th><th>dynamic [N m]</th><th>motor's rotor [N m]</th><th>needed peak [N m]</th><th>needed RMS [N m]</th><th>speed [rpm]</th><th>motor</th></tr>\n";
     for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
+      if (!r.result.summary.IsSolutionUsable()) {
+        h += fmt::format("<tr><td>{}</td><td colspan=\"7\">-</td><td>{}</td></tr>\n", esc(r.result.strategy.name()), esc(motorLabel(c, r)));
+        continue;
+      }
       h += fmt::format("<tr{}><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td><td>{:.4g}</td><td>{:.4g}</td><td>{:.4g}</td><td>{}</td></tr>\n",
                        k == c.best ? " class=\"best\"" : "", esc(r.result.strategy.name()), r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(),
                        r.dynamic_torque_Nm, r.motor.rotor_inertia_published ? fmt::format("{:.4g}", r.motor.rotor_dynamic_Nm) : std::string("not published: left out"),

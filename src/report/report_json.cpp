@@ -424,6 +424,10 @@ std::string compareMarkdown(const ReportInputs& in) {
     s += "| strategy | holding peak [N m] | RMS [N m] | dynamic [N m] | motor's rotor [N m] | needed at motor: peak / RMS [N m], speed [rpm] | motor |\n|---|---|---|---|---|---|---|\n";
     for (int k = 0; k < static_cast<int>(c.runs.size()); ++k) {
       const StrategyRun& r = c.runs[static_cast<std::size_t>(k)];
+      if (!r.result.summary.IsSolutionUsable()) {
+        s += fmt::format("| {} | - | - | - | - | - | {} |\n", strategyLabel(c, k), motorLabel(c, r));
+        continue;
+      }
       s += fmt::format("| {} | {:.4g} | {:.4g} | {:.4g} | {} | {:.4g} / {:.4g}, {:.4g} | {} |\n", strategyLabel(c, k),
                        r.holding_sized_Nm, r.rms_per_motor_Nm.maxCoeff(), r.dynamic_torque_Nm,
                        r.motor.rotor_inertia_published ? fmt::format("{:.4g}", r.motor.rotor_dynamic_Nm) : std::string("not published: left out"),
@@ -499,7 +503,7 @@ std::string compareText(const ReportInputs& in, const char* command) {
          "not on a duty cycle: " + c.cycle_message + "\n";
   }
   const StrategyRun& best = c.runs[static_cast<std::size_t>(c.best)];
-  s += "best: " + best.result.strategy.name() + (best.parts_are_buildable ? " (the parts of its buildable design, as bom.csv lists them)" : "") + "\n";
+  s += "best: " + best.result.strategy.name() + (best.parts_are_buildable ? " (the parts of its buildable design, which report writes to bom.csv)" : "") + "\n";
   if (const std::string t = unbuildableNote(c); !t.empty()) s += "  " + t + "\n";
   for (const auto& p : best.parts) s += "  " + p + "\n";
   if (c.sized && !c.cycle_ok && !best.motor.fits) s += "  motor: " + best.motor.reason + "\n";
@@ -537,7 +541,7 @@ std::string torquesCsv(const ReportInputs& in) {
   for (std::size_t k = 0; k < w.size(); ++k) {
     if (compensated) {
       inverseKinematicsUnchecked(m, w.samples[k].pose, d);
-      tc[k] = model.torques(d, w.samples[k].pose, best.result.params);
+      tc[k] = model.torques(d, w.samples[k].pose, boughtResult(best).params);  // the parts fitted: the buildable design where there is one
     }
     peak.push_back({(w.torque(k, 0) + tc[k]).cwiseAbs().maxCoeff(), k});
   }
