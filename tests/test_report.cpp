@@ -402,15 +402,7 @@ TEST(ReportParts, TheStrategysPartsListIsOfItsBuildableDesign) {
     bool found = false;
     while (std::getline(bom, line)) {
       if (line.rfind("extension_spring,", 0) != 0) continue;
-      std::vector<std::string> cells;  // CSV with quoted cells
-      std::string cell;
-      bool quoted = false;
-      for (char ch : line) {
-        if (ch == '"') quoted = !quoted;
-        else if (ch == ',' && !quoted) cells.push_back(cell), cell.clear();
-        else cell += ch;
-      }
-      cells.push_back(cell);
+      const std::vector<std::string> cells = test::csvFields(line);
       ASSERT_GE(cells.size(), 7u);
       EXPECT_NEAR(std::stod(cells[5]), e["force_min_N"].get<double>(), 1e-12 * std::stod(cells[6]));
       EXPECT_NEAR(std::stod(cells[6]), e["force_max_N"].get<double>(), 1e-12 * std::stod(cells[6]));
