@@ -410,8 +410,9 @@ svg{background:#fff;border:1px solid #e4e4e4}.t{font-size:13px;font-weight:600}.
          "</div>" + (c.cycle_left_out.empty() && c.cycle_short_of_requirement.empty() ? std::string() : "<div class=\"warn\">" + esc(cycleLeftOutText(c, " ")) + "</div>");
   else if (c.sized)
     h += "<div class=\"big\">Motor: " +
-         (best.motor.fits ? esc(motorWithVoltage(best.motor.name, best.motor.voltage_V)) + fmt::format(" <span class=\"note\">(needs {:.3g} N m peak, {:.3g} N m continuous, {:.3g} rpm at the motor)</span>",
-                                                              best.motor.required_peak_Nm, best.motor.required_rms_Nm, best.motor.required_speed_rpm)
+         (best.motor.fits ? esc(motorWithVoltage(best.motor.name, best.motor.voltage_V)) + fmt::format(" <span class=\"note\">(needs {:.3g} N m peak, {:.3g} N m continuous, {:.3g} rpm at the motor{})</span>",
+                                                              best.motor.required_peak_Nm, best.motor.required_rms_Nm, best.motor.required_speed_rpm,
+                                                              best.motor.rotor_inertia_published ? "" : "; its catalogue entry gives no rotor inertia, so its rotor is left out")
                           : "no catalogue motor fits &mdash; " + esc(best.motor.reason)) +
          "</div>";
   else

@@ -348,7 +348,8 @@ std::string compareMarkdown(const ReportInputs& in) {
                          : "none fits: " + best.duty.note) + "\n" + cycleLeftOutText(c, "\n") ;
   else if (c.sized)
     s += "\nMotor: " + (best.motor.fits ? "**" + motorWithVoltage(best.motor.name, best.motor.voltage_V) + "**" : std::string("none fits: ") + best.motor.reason) +
-         " (on the holding torque plus the Eq. 8 crank-inertia estimate, which leaves out the platform's inertia: " + c.cycle_message + ")\n";
+         " (on the holding torque plus the Eq. 8 crank-inertia estimate, which leaves out the platform's inertia: " + c.cycle_message +
+         (best.motor.fits && !best.motor.rotor_inertia_published ? "; its catalogue entry gives no rotor inertia, so its rotor is left out too" : "") + ")\n";
   s += c.search ? fmt::format("\n{} workspace samples (seed {}), each strategy optimised on the same samples; the worst case is the largest motor torque "
                               "over them, two validation sets of the same size and a local search of the peaks from their worst poses and the "
                               "workspace limits.\n\n", c.samples, c.seed)
