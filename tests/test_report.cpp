@@ -352,6 +352,13 @@ TEST(ReportCli, AMotorWithNoPublishedRotorInertiaIsSaidToLeaveItOut) {
         << t.out;
   }
   EXPECT_GT(need[1], need[0]);
+  // Without a duty cycle (no required acceleration) the Eq. 8 recommendation says it too.
+  json d = json::parse(readTextFile(repoPath("designs/seed-6rss.json")));
+  d["motors"].erase("required_crank_acceleration");
+  const CliRun md = run({"compare", writeTemp("cp_seed_no_cycle.json", d.dump(2)), "--samples", "300", "--parts", "ideal", "--catalogue", none,
+                         "--markdown", "--quiet"});
+  ASSERT_EQ(md.code, 0) << md.err;
+  EXPECT_NE(md.out.find("its catalogue entry gives no rotor inertia, so its rotor is left out too"), std::string::npos) << md.out;
 }
 
 // The recommendation prefers the simpler strategy within 3 % of the lowest worst case (issue 15),
