@@ -105,7 +105,7 @@ std::vector<ElementKind> elementsDoingNothing(const ParameterLayout& layout, con
     for (const ParameterValue& q : v) {
       if (q.element != kind) continue;
       present = true;
-      if (q.field->force_like && q.value > 1e-9 * std::max(std::abs(q.bound.hi), 1e-300)) nothing = false;
+      if (q.field->force_like && !doesNothing(q.value, q.bound)) nothing = false;
     }
     if (present && nothing) out.push_back(kind);
   }

@@ -71,8 +71,7 @@ std::vector<BomRow> billOfMaterials(const ReportInputs& in) {
     const std::string which = sets > 1 ? fmt::format(" (set {}: leg{} {})", set + 1, legs.size() > 1 ? "s" : "", leg_list) : std::string();
     const std::size_t q = static_cast<std::size_t>(set);
     // A set that does nothing (per_pair, per_leg) is nothing to buy: the optimiser's not_needed rule, per set.
-    const auto idle = [](double v, const Bound& b) { return v <= 1e-9 * std::max(std::abs(b.hi), 1e-300); };
-    if (has(ElementKind::Torsion) && !idle(p.torsion[q].stiffness_Nm_per_rad, model.torsion()->bounds.stiffness_Nm_per_rad)) {
+    if (has(ElementKind::Torsion) && !doesNothing(p.torsion[q].stiffness_Nm_per_rad, model.torsion()->bounds.stiffness_Nm_per_rad)) {
       const TorsionParams& t = p.torsion[q];
       const UseRange torque = overCrankAngles(w, legs, [&](double th, int) { return torsionTorque(t, th); });
       const ChosenPart* part = partOf(ElementKind::Torsion);
@@ -93,7 +92,7 @@ std::vector<BomRow> billOfMaterials(const ReportInputs& in) {
                                   e.anchor_w_m / L, Ln, e.attach_radius_m / L, Ln, e.attach_angle_rad / A, An),
                       force.lo, force.hi, "N", part ? part->source : std::string()});
     }
-    if (has(ElementKind::Counterweight) && !idle(p.counterweight[q].mass_kg, model.counterweight()->bounds.mass_kg)) {
+    if (has(ElementKind::Counterweight) && !doesNothing(p.counterweight[q].mass_kg, model.counterweight()->bounds.mass_kg)) {
       const CounterweightParams& k = p.counterweight[q];
       const UseRange torque =
           overCrankAngles(w, legs, [&](double th, int i) { return counterweightTorque(k, th, model.gravityAlongU(i), model.gravityAlongW(i)); });

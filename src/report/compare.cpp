@@ -177,9 +177,8 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
     const std::string which = sets == 1 ? "" : sets == 3 ? " (pair " + std::to_string(s + 1) + ")" : " (leg " + std::to_string(s + 1) + ")";
     // One set of an element may do nothing while the others work (per_pair, per_leg): the rule of
     // the optimiser's not_needed (a force-like figure within 1e-9 of its upper bound of 0), per set.
-    const auto idle = [](double v, const Bound& b) { return v <= 1e-9 * std::max(std::abs(b.hi), 1e-300); };
     const std::string nothing = " (not needed: its optimum does nothing there)";
-    if (r.strategy.torsion && needed(ElementKind::Torsion) && idle(p.torsion[q].stiffness_Nm_per_rad, model.torsion()->bounds.stiffness_Nm_per_rad))
+    if (r.strategy.torsion && needed(ElementKind::Torsion) && doesNothing(p.torsion[q].stiffness_Nm_per_rad, model.torsion()->bounds.stiffness_Nm_per_rad))
       parts.push_back("no torsion spring" + which + nothing);
     else if (r.strategy.torsion && needed(ElementKind::Torsion))
       parts.push_back(count + "torsion spring" + id(ElementKind::Torsion) + which + ": k = " + fmtNum(p.torsion[q].stiffness_Nm_per_rad) + " N m/rad, neutral at " +
@@ -191,7 +190,7 @@ std::vector<std::string> partsList(const CompensationModel& model, const Optimis
                       fmtNum(e.anchor_u_m / Ls) + ", " + fmtNum(e.anchor_w_m / Ls) + ") " + L + " from the pivot; on the crank at " +
                       fmtNum(e.attach_radius_m / Ls) + " " + L + ", " + fmtNum(e.attach_angle_rad / As) + " " + A);
     }
-    if (r.strategy.counterweight && needed(ElementKind::Counterweight) && idle(p.counterweight[q].mass_kg, model.counterweight()->bounds.mass_kg)) {
+    if (r.strategy.counterweight && needed(ElementKind::Counterweight) && doesNothing(p.counterweight[q].mass_kg, model.counterweight()->bounds.mass_kg)) {
       parts.push_back("no counterweight" + which + nothing);
     } else if (r.strategy.counterweight && needed(ElementKind::Counterweight)) {
       const CounterweightParams& c = p.counterweight[q];
@@ -575,7 +574,7 @@ std::string buildableLine(const DesignSpec& spec, const OptimiseResult& ideal, c
         const CounterweightParams& w = q.counterweight[k];
         // A set that does nothing is no part (partsList's rule).
         if (spec.compensation && spec.compensation->counterweight &&
-            w.mass_kg <= 1e-9 * std::max(std::abs(spec.compensation->counterweight->bounds.mass_kg.hi), 1e-300)) {
+            doesNothing(w.mass_kg, spec.compensation->counterweight->bounds.mass_kg)) {
           line += fmt::format("{}none ({})", k ? ", " : ": ", q.counterweight.size() > 1 ? legsOfSet(static_cast<int>(k), static_cast<int>(q.counterweight.size())) + " not needed" : "not needed");
           continue;
         }

@@ -479,8 +479,8 @@ std::vector<const ExtensionPart*> nearestExtensionParts(const std::vector<Extens
     double worst = 0;
     for (const ExtensionTravel& t : sets) {
       // A set whose ideal spring pulls nothing asks nothing of the part (as a torsion set with no rate).
-      const auto idle = [](double v, const Bound& b) { return v <= 1e-9 * std::max(std::abs(b.hi), 1e-300); };
-      if (idle(t.ideal.stiffness_N_per_m, design.bounds.stiffness_N_per_m) && idle(t.ideal.initial_tension_N, design.bounds.initial_tension_N)) continue;
+      if (doesNothing(t.ideal.stiffness_N_per_m, design.bounds.stiffness_N_per_m) && doesNothing(t.ideal.initial_tension_N, design.bounds.initial_tension_N))
+        continue;
       const double travel = std::max(0.0, t.x_max_m - t.x_min_m);
       const double f_lo = t.ideal.initial_tension_N + t.ideal.stiffness_N_per_m * t.x_min_m;
       const double f_hi = t.ideal.initial_tension_N + t.ideal.stiffness_N_per_m * t.x_max_m;

@@ -2,7 +2,9 @@
 // Plain structs parsed from design and state files. Everything here is SI (m, kg, s, N, rad):
 // the parser converts from the file's declared units at the edge, so nothing downstream sees mm or deg.
 #include <Eigen/Core>
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <optional>
 #include <string>
 #include <vector>
@@ -122,6 +124,10 @@ struct Bound {
   double lo = 0, hi = 0;
   bool fixed() const { return lo == hi; }
 };
+
+// A force-like parameter (a rate, a tension, a mass, a preload) that does nothing: at most 1e-9
+// of its upper bound. The one rule of "not needed", for an element and for one of its sets.
+inline bool doesNothing(double value, const Bound& b) { return value <= 1e-9 * std::max(std::abs(b.hi), 1e-300); }
 
 enum class Sharing { All, PerPair, PerLeg };  // how many parameter sets: 1, 3 or 6
 
